@@ -16,7 +16,11 @@ turns it into what a data logger records, in this order:
    starts at rest *at the first truth sample* (as if the sensor had seen that
    value for ever), so the record has no switch-on transient.
 2. **Sampling** — every ``r``-th truth sample is picked, starting with the
-   first, where ``r = truth rate / rate_hz`` must be an integer.
+   first (or with the truth sample ``start_index`` at which the logger is
+   switched on mid-run), where ``r = truth rate / rate_hz`` must be an
+   integer. A mid-run switch-on does not restart the filter: the analogue
+   front end is powered before the logger records, so the filter has run on
+   the whole truth and the first recorded sample carries no transient.
 3. **Bias** ``bias`` (plus an optional random walk ``bias_walk``), **white
    noise** ``noise_rms`` per channel from a seeded ``numpy`` Generator, and
    **quantisation** to multiples of ``quantisation``.
@@ -275,7 +279,7 @@ class Accelerometer:
         return signal.sosfilt(sos, acc, axis=0, zi=zi)[0]
 
     # ---------------------------------------------------------------- measure
-    def measure(self, t, acc, rng) -> SensorRecord:
+    def measure(self, t, acc, rng, *, start_index: int = 0) -> SensorRecord:
         """Sample a high-rate truth record as this accelerometer would.
 
         Parameters
@@ -291,6 +295,11 @@ class Accelerometer:
             ``(m, k)`` standard normals first, then the bias walk increments
             ``(m, k)`` only if ``bias_walk > 0`` — so the noise is the same for
             any ``noise_rms``/``bias``/``bias_walk`` (common random numbers).
+            Noise is drawn for the recorded samples only, so the k-th
+            recorded sample gets the k-th draw whatever ``start_index`` is.
+        start_index : int
+            Truth index of the first recorded sample (the logger's switch-on),
+            0 by default. The anti-alias filter still runs from truth sample 0.
 
         Returns
         -------
@@ -306,7 +315,11 @@ class Accelerometer:
         noise_rms = _per_channel("noise_rms", self.noise_rms, k)
         bias = _per_channel("bias", self.bias, k)
 
-        idx = np.arange(0, t.size, r)
+        if (isinstance(start_index, bool) or not isinstance(start_index, (int, np.integer))
+                or not 0 <= start_index < t.size):
+            raise ValueError(f"start_index must be an integer in 0..{t.size - 1}, "
+                             f"got {start_index!r}")
+        idx = np.arange(int(start_index), t.size, r)
         y = self._filter(acc, truth_rate)[idx]
         shape = y.shape
         y = y + bias + noise_rms * gen.standard_normal(shape)

@@ -278,3 +278,24 @@ def test_pick_checks_length():
     rec = Accelerometer().measure(t, acc, 0)
     with pytest.raises(ValueError, match="100 truth samples"):
         rec.pick(np.zeros(99))
+
+
+def test_mid_run_switch_on_keeps_the_filter_state_and_samples_from_there():
+    # 10 kHz truth, 1 kHz sensor, switch-on at truth sample 1234 (not on the
+    # sensor's grid from sample 0): samples 1234, 1244, ... of the filtered truth
+    t = np.arange(4000) / 10_000.0
+    acc = np.column_stack([np.sin(2 * np.pi * 30 * t), np.cos(2 * np.pi * 45 * t)])
+    quiet = Accelerometer(noise_rms=0.0)
+    rec = quiet.measure(t, acc, 0, start_index=1234)
+    np.testing.assert_array_equal(rec.indices, np.arange(1234, 4000, 10))
+    np.testing.assert_array_equal(rec.acc, quiet.antialias(t, acc)[rec.indices])
+    noisy = Accelerometer(noise_rms=0.1).measure(t, acc, 9, start_index=1234)
+    draws = np.random.default_rng(9).standard_normal(rec.acc.shape)
+    np.testing.assert_allclose(noisy.acc - rec.acc, 0.1 * draws, atol=1e-12)
+
+
+@pytest.mark.parametrize("start", [-1, 4000, 2.5, True])
+def test_bad_start_index(start):
+    t, acc = _truth(1000.0, 4.0)
+    with pytest.raises(ValueError, match="start_index must be an integer"):
+        Accelerometer().measure(t, acc, 0, start_index=start)
