@@ -90,6 +90,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from plant import Pantograph
+from plant.sensors import Accelerometer
 
 from . import _kalman
 from . import _validate as check
@@ -219,7 +220,8 @@ class AugmentedKalmanFilter(ForceEstimator):
         self.dummy_std = dummy_std
         self.method = method
 
-    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None) -> None:
+    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
+             sensor: Accelerometer | None) -> None:
         q = check.positive("force_rw_std", self.force_rw_std)
         r = check.positive("acc_noise_std", self.acc_noise_std)
         check.option("method", self.method, METHODS)

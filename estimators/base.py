@@ -1,11 +1,21 @@
 """The estimator contract every contact-force estimator follows.
 
 In the manner of scikit-learn: ``__init__`` stores its keyword parameters
-unchanged and does nothing else; ``fit(model, dt, training=None)`` does the
-design work and sets attributes ending in ``_``; ``estimate(acc,
-static_force=F0)`` returns an :class:`Estimate`.
+unchanged and does nothing else; ``fit(model, dt, training=None,
+sensor=None)`` does the design work and sets attributes ending in ``_``;
+``estimate(acc, static_force=F0)`` returns an :class:`Estimate`.
 
-Capabilities are class-level ``tags`` (see :data:`TAG_DEFAULTS`).
+The sensor is part of the model. ``sensor`` is a
+:class:`plant.sensors.Accelerometer` describing the measurement chain as its
+data sheet states it: sample rate, anti-alias filter (order, cut-off) and
+noise level. Its ``bias`` and ``bias_walk`` are *not* known to a real user and
+estimators must not use them. An estimator that can use the description says
+so with the tag ``uses_sensor`` and documents what it does with it (e.g. the
+anti-alias filter's states in its model); without a sensor, estimators assume
+an ideal sampler with their own noise level.
+
+Capabilities are class-level ``tags`` (see :data:`TAG_DEFAULTS`), merged over
+the class hierarchy: a subclass states only the tags it changes.
 """
 
 from __future__ import annotations
@@ -17,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from plant import Pantograph
+from plant.sensors import Accelerometer
 
 from . import _validate as check
 
@@ -26,6 +37,7 @@ TAG_DEFAULTS: dict[str, object] = {
     "uses_prior": True,  # the mean force comes from the static-force prior F0
     "needs_training": False,  # fit() tunes on training data (simulated if not given)
     "stochastic": False,  # fit() draws random numbers (seeded by random_state)
+    "uses_sensor": False,  # fit(sensor=...) changes the design (e.g. anti-alias states)
     "reference": "",  # where the method comes from
 }
 
@@ -77,18 +89,23 @@ class TrainingData:
         Sample time (s).
     static_force : float
         The F0 prior for this record (N).
+    sensor : plant.sensors.Accelerometer or None
+        The sensor the accelerations were measured with (``None``: an ideal
+        sampler with white noise). ``fit`` refuses a record whose sensor's
+        data sheet differs from the one it is given.
     """
 
     acc: np.ndarray
     force: np.ndarray
     dt: float
     static_force: float
+    sensor: Accelerometer | None = None
 
 
 class ForceEstimator:
     """Base class of all contact-force estimators.
 
-    Subclasses implement ``_fit(model, dt, training)`` and
+    Subclasses implement ``_fit(model, dt, training, sensor)`` and
     ``_estimate(acc, static_force)``; the public methods validate inputs.
     """
 
@@ -119,19 +136,46 @@ class ForceEstimator:
 
     @classmethod
     def get_tag(cls, name: str):
-        return {**TAG_DEFAULTS, **cls.tags}[name]
+        """The value of tag ``name`` (see :meth:`all_tags`)."""
+        tags = cls.all_tags()
+        if name not in tags:
+            raise ValueError(f"unknown tag {name!r} (known: {', '.join(sorted(tags))})")
+        return tags[name]
 
     @classmethod
     def all_tags(cls) -> dict:
-        return {**TAG_DEFAULTS, **cls.tags}
+        """Tags of this class: :data:`TAG_DEFAULTS`, then the ``tags`` of each
+        class from the most basic to this one (merged as skbase merges them)."""
+        out = dict(TAG_DEFAULTS)
+        for klass in reversed(cls.__mro__):
+            tags = klass.__dict__.get("tags")
+            if isinstance(tags, dict):
+                out.update(tags)
+        return out
 
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
         return f"{type(self).__name__}({args})"
 
     # ------------------------------------------------------------ contract
-    def fit(self, model: Pantograph, dt: float, training: TrainingData | None = None):
+    def fit(self, model: Pantograph, dt: float, training: TrainingData | None = None,
+            sensor: Accelerometer | None = None):
         """Design the estimator for the nominal ``model`` at sample time ``dt``.
+
+        Parameters
+        ----------
+        model : plant.Pantograph
+            The nominal pantograph (never the perturbed truth).
+        dt : float
+            Sample time of the records to estimate (s).
+        training : TrainingData, optional
+            A record to tune on; estimators that tune simulate their own when
+            it is ``None`` (through the same ``sensor``). Never the record
+            they are scored on.
+        sensor : plant.sensors.Accelerometer, optional
+            The accelerometer's data sheet (rate, anti-alias filter, noise);
+            its rate must be ``1 / dt``. Estimators tagged ``uses_sensor``
+            design for it; the others ignore it.
 
         Returns
         -------
@@ -140,11 +184,13 @@ class ForceEstimator:
         if not isinstance(model, Pantograph):
             raise TypeError(f"model must be a plant.Pantograph, got {type(model).__name__}")
         dt = check.positive("dt", dt)
+        _check_sensor(sensor, dt)
         if training is not None:
-            _check_training(training, dt)
-        self._fit(model, dt, training)
+            _check_training(training, dt, sensor)
+        self._fit(model, dt, training, sensor)
         self.model_ = model
         self.dt_ = dt
+        self.sensor_ = sensor
         return self
 
     def estimate(self, acc, static_force: float, dt: float | None = None) -> Estimate:
@@ -174,7 +220,8 @@ class ForceEstimator:
         return result
 
     # ----------------------------------------------------------- to override
-    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None) -> None:
+    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
+             sensor: Accelerometer | None) -> None:
         raise NotImplementedError
 
     def _estimate(self, acc: np.ndarray, static_force: float) -> Estimate:
@@ -208,7 +255,31 @@ def check_accelerations(acc, name: str = "acc") -> np.ndarray:
     return arr
 
 
-def _check_training(training: TrainingData, dt: float) -> None:
+def datasheet(sensor: Accelerometer | None) -> tuple | None:
+    """What a user knows of a sensor: rate, anti-alias order and cut-off, noise, quantisation.
+
+    Bias and bias walk are left out: no data sheet states the offset of one
+    unit on one day, so estimators must not rely on them.
+    """
+    if sensor is None:
+        return None
+    return (sensor.rate_hz, sensor.aa_order, sensor.cutoff_hz if sensor.aa_order else None,
+            sensor.noise_rms, sensor.quantisation)
+
+
+def _check_sensor(sensor, dt: float) -> None:
+    if sensor is None:
+        return
+    if not isinstance(sensor, Accelerometer):
+        raise TypeError(f"sensor must be a plant.sensors.Accelerometer or None, "
+                        f"got {type(sensor).__name__}")
+    if not np.isclose(sensor.dt, dt, rtol=1e-9, atol=0.0):
+        raise ValueError(f"sensor rate {sensor.rate_hz:g} Hz disagrees with dt {dt!r} s "
+                         f"(1/dt = {1.0 / dt:g} Hz)")
+
+
+def _check_training(training: TrainingData, dt: float,
+                    sensor: Accelerometer | None = None) -> None:
     if not isinstance(training, TrainingData):
         raise ValueError(f"training must be an estimators.TrainingData or None, "
                          f"got {type(training).__name__}")
@@ -228,3 +299,11 @@ def _check_training(training: TrainingData, dt: float) -> None:
                          f"need >= {MIN_TRAINING_DURATION:g} s")
     if np.ptp(force) <= 1e-12 * np.abs(force).max():
         raise ValueError("training.force is constant: nothing to tune on")
+    tsensor = training.sensor
+    if tsensor is not None and not isinstance(tsensor, Accelerometer):
+        raise ValueError(f"training.sensor must be a plant.sensors.Accelerometer or None, "
+                         f"got {type(tsensor).__name__}")
+    if datasheet(tsensor) != datasheet(sensor):
+        raise ValueError(f"training record was measured with sensor {datasheet(tsensor)} "
+                         f"(rate, aa order, cut-off, noise, quantisation) but fit got "
+                         f"{datasheet(sensor)}: tune on records of the sensor you estimate with")

@@ -80,6 +80,7 @@ import numpy as np
 from scipy import optimize
 
 from plant import Pantograph
+from plant.sensors import Accelerometer
 
 from . import _kalman
 from . import _validate as check
@@ -202,7 +203,8 @@ class GaussianProcessLatentForce(ForceEstimator):
         return aug, _kalman.SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r,
                                                      smoother=smoother)
 
-    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None) -> None:
+    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
+             sensor: Accelerometer | None) -> None:
         if self.nu not in (1.5, 2.5):
             raise ValueError(f"nu must be 1.5 or 2.5, got {self.nu!r}")
         check.positive("acc_noise_std", self.acc_noise_std)

@@ -72,6 +72,7 @@ import numpy as np
 from scipy import signal
 
 from plant import Pantograph
+from plant.sensors import Accelerometer
 
 from . import _validate as check
 from .base import Estimate, ForceEstimator, TrainingData
@@ -117,7 +118,8 @@ class InertialCorrection(ForceEstimator):
         self.highpass_order = highpass_order
         self.suspension = suspension
 
-    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None) -> None:
+    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
+             sensor: Accelerometer | None) -> None:
         fc = check.below_nyquist("highpass_hz", check.positive("highpass_hz", self.highpass_hz),
                                  dt)
         order = check.integer("highpass_order", self.highpass_order, 2)

@@ -79,6 +79,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from plant import Pantograph
+from plant.sensors import Accelerometer
 
 from . import _validate as check
 from ._lti import LinearFilter, zoh
@@ -211,7 +212,8 @@ class JointInputStateEstimator(ForceEstimator):
         self.acc_noise_std = acc_noise_std
         self.process_noise = process_noise
 
-    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None) -> None:
+    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
+             sensor: Accelerometer | None) -> None:
         corner = check.below_nyquist("corner", check.positive("corner", self.corner), dt)
         zeta = check.positive("leak_damping", self.leak_damping)
         sigma = check.positive("acc_noise_std", self.acc_noise_std)

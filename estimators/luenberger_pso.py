@@ -129,6 +129,7 @@ from __future__ import annotations
 import numpy as np
 
 from plant import Pantograph
+from plant.sensors import Accelerometer
 
 from . import _pso
 from . import _validate as check
@@ -349,7 +350,8 @@ class LuenbergerPSO(ForceEstimator):
                                check.interval("damping_range", self.damping_range, 0.0, np.inf))
         return TuningProblem(model, dt, training, k0, n_real, bounds)
 
-    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None) -> None:
+    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
+             sensor: Accelerometer | None) -> None:
         a, _, c, _ = model.matrices()
         if self.poles is not None:
             # no tuning: the PSO parameters are not used and no record is simulated

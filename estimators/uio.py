@@ -91,6 +91,7 @@ from __future__ import annotations
 import numpy as np
 
 from plant import Pantograph
+from plant.sensors import Accelerometer
 
 from . import _validate as check
 from ._lti import POLE_RTOL, LinearFilter, force_readout, place_observer, pole_mismatch
@@ -276,7 +277,8 @@ class UnknownInputObserver(ForceEstimator):
         self.poles = poles
         self.min_damping = min_damping
 
-    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None) -> None:
+    def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
+             sensor: Accelerometer | None) -> None:
         corner = check.below_nyquist("corner", check.non_negative("corner", self.corner), dt)
         zeta = check.positive("leak_damping", self.leak_damping)
         a, b, c, d = model.matrices()

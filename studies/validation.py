@@ -16,7 +16,7 @@ from plant import Catenary, Pantograph
 from plant._io import atomic_write
 from plant.coupled import run
 
-from .scoring import statistics
+from plant.statistics import statistics
 
 #: quantity -> (unit, label); order of the printed table.
 QUANTITIES: dict[str, tuple[str, str]] = {

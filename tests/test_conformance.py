@@ -331,7 +331,7 @@ class FitReturnsNone(InertialCorrection):
 class FitSetsPublic(InertialCorrection):
     """fit() sets a public attribute without the trailing underscore."""
 
-    def _fit(self, model, dt, training):
+    def _fit(self, model, dt, training, sensor):
         super()._fit(model, dt, training)
         self.gain = 1.0
 
@@ -339,7 +339,7 @@ class FitSetsPublic(InertialCorrection):
 class FitChangesParam(InertialCorrection):
     """fit() overwrites a parameter."""
 
-    def _fit(self, model, dt, training):
+    def _fit(self, model, dt, training, sensor):
         self.highpass_hz = self.highpass_hz * 0.9
         super()._fit(model, dt, training)
 
@@ -347,7 +347,7 @@ class FitChangesParam(InertialCorrection):
 class MutatesTraining(InertialCorrection):
     """fit() detrends the training record in place."""
 
-    def _fit(self, model, dt, training):
+    def _fit(self, model, dt, training, sensor):
         if training is not None:
             training.acc[:] -= training.acc.mean(axis=0)
         super()._fit(model, dt, training)
@@ -382,7 +382,7 @@ class NaNOutput(InertialCorrection):
 class RandomFit(InertialCorrection):
     """fit() draws unseeded random numbers."""
 
-    def _fit(self, model, dt, training):
+    def _fit(self, model, dt, training, sensor):
         super()._fit(model, dt, training)
         self.inertia_sos_[:, :3] *= 1 + 1e-12 * np.random.default_rng().random()
 
@@ -398,7 +398,7 @@ class CountsCalls(InertialCorrection):
 class Unpicklable(InertialCorrection):
     """Keeps a lambda after fit()."""
 
-    def _fit(self, model, dt, training):
+    def _fit(self, model, dt, training, sensor):
         super()._fit(model, dt, training)
         self.post_ = lambda f: f
 
@@ -445,7 +445,7 @@ class TrainsOnScoringSeed(InertialCorrection):
     """Tunes on a record of the scoring seed (through the name imported from
     estimators.training, as luenberger_pso does), then ignores it."""
 
-    def _fit(self, model, dt, training):
+    def _fit(self, model, dt, training, sensor):
         if training is None:
             training = synthetic_training(model, dt, seed=424_242, duration=2.0)
         super()._fit(model, dt, training)

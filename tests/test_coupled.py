@@ -9,7 +9,7 @@ from plant import Accelerometer, Catenary, Pantograph
 from plant.coupled import run
 from plant.drive import measure
 from plant.record import RunRecord
-from studies.scoring import statistics
+from plant.statistics import statistics
 from studies.validation import QUANTITIES, Case, case_values
 
 CAT = Catenary.preset("en50318-2002")

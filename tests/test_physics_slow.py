@@ -5,7 +5,7 @@ import pytest
 
 from plant import Catenary, Pantograph
 from plant.coupled import run
-from studies.scoring import statistics
+from plant.statistics import statistics
 from studies.validation import Case, case_values
 
 pytestmark = pytest.mark.slow

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from studies.scoring import (
+from estimators.scoring import (
     DEFAULT_BANDS,
     Statistics,
     bandpass,

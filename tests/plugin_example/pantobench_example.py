@@ -64,7 +64,7 @@ class LeastSquaresInertia(ForceEstimator):
         self.ridge = ridge
         self.training_seed = training_seed
 
-    def _fit(self, model, dt, training):
+    def _fit(self, model, dt, training, sensor):
         if not (np.isfinite(self.ridge) and self.ridge >= 0):
             raise ValueError(f"ridge must be a finite number >= 0, got {self.ridge!r}")
         if training is None:

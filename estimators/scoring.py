@@ -1,0 +1,305 @@
+"""The one metric module: EN 50317 statistics and the errors of an estimate.
+
+Every score in pantobench comes from here: the conformance checks
+(:mod:`estimators.checks`), the studies (``studies/``, which re-export this
+module as ``studies.scoring``) and the tests.
+
+* **Statistics of one signal** (:func:`statistics`, :func:`lowpass`,
+  :func:`bandpass`, :func:`window_mask`): mean Fm, σ, Fm ± 3σ, actual
+  extremes, Pearson kurtosis and loss of contact, after a zero-phase 20 Hz
+  low-pass and over a window (the central spans). They are implemented in
+  :mod:`plant.statistics`, because the plant's own EN 50318 validation
+  evaluates its contact force with them, and re-exported here unchanged.
+* **Errors of an estimate** (:func:`errors`): total and dynamic (mean
+  removed) RMSE and NRMSE, mean error, σ ratio, errors of the statistical and
+  actual extremes, correlation and per-band NRMSE.
+* :func:`dynamic_nrmse`: the headline figure, the same number as
+  ``errors(...)["nrmse_dynamic"]`` with the low-pass and the window stated
+  explicitly; the trivial estimate ``P̂ = F0`` scores exactly 1.
+* :func:`convergence_time`: how long an estimator needs from the start of a
+  record (switched on mid-run) before its error settles.
+* :func:`coverage`: the share of window samples where the truth lies inside
+  an estimator's own 95 % band.
+
+Conventions (filter first, window second; population σ; Pearson kurtosis;
+odd end extension) are those of :mod:`plant.statistics`, whose docstring
+states them once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from plant.statistics import (
+    DEFAULT_BANDS,
+    DEFAULT_CUTOFF_HZ,
+    FILTER_ORDER,
+    PAD_PERIODS,
+    ZERO_SIGMA_RTOL,
+    Statistics,
+    _band,
+    _dt,
+    _is_zero,
+    _moments,
+    _ratio,
+    _signal,
+    _window,
+    bandpass,
+    lowpass,
+    statistics,
+    window_mask,
+)
+
+__all__ = [
+    "DEFAULT_BANDS", "DEFAULT_CUTOFF_HZ", "FILTER_ORDER", "PAD_PERIODS", "ZERO_SIGMA_RTOL",
+    "CONVERGENCE_RMS_WINDOW_S", "CONVERGENCE_FACTOR", "COVERAGE_Z",
+    "Statistics", "bandpass", "lowpass", "statistics", "window_mask",
+    "errors", "dynamic_nrmse", "convergence_time", "coverage",
+]
+
+#: Length of the moving-RMS window of :func:`convergence_time` (s).
+CONVERGENCE_RMS_WINDOW_S = 0.5
+#: The moving RMS must stay within this factor of its window value (:func:`convergence_time`).
+CONVERGENCE_FACTOR = 1.5
+#: Half-width of the two-sided 95 % Gaussian band in standard deviations (:func:`coverage`).
+COVERAGE_Z = 1.959963984540054
+
+
+def _pair(truth, estimate) -> tuple[np.ndarray, np.ndarray]:
+    truth = _signal("truth", truth)
+    estimate = _signal("estimate", estimate)
+    if truth.shape != estimate.shape:
+        raise ValueError(
+            f"truth and estimate must have the same shape, got {truth.shape} and {estimate.shape}"
+        )
+    return truth, estimate
+
+
+def _filtered_pair(truth, estimate, dt, cutoff_hz) -> np.ndarray:
+    both = np.column_stack([truth, estimate])
+    return both if cutoff_hz is None else lowpass(both, dt, cutoff_hz)
+
+
+def _band_key(lo: float, hi: float) -> str:
+    return f"band_{lo:g}_{hi:g}_nrmse"
+
+
+def errors(truth, estimate, dt, window=None, cutoff_hz: float | None = DEFAULT_CUTOFF_HZ,
+           bands=DEFAULT_BANDS) -> dict[str, float]:
+    """Errors of an estimated force against the true force.
+
+    Both signals are low-passed at ``cutoff_hz`` (zero phase, whole record),
+    then windowed. With T the filtered truth and E the filtered estimate over
+    the window, μ means and σ population standard deviations:
+
+    ``rmse``            √mean((E - T)²)
+    ``nrmse``           rmse / σ_T
+    ``rmse_dynamic``    √mean(((E - μ_E) - (T - μ_T))²) — means removed
+    ``nrmse_dynamic``   rmse_dynamic / σ_T
+    ``mean_error``      μ_E - μ_T
+    ``std_ratio``       σ_E / σ_T
+    ``stat_max_error``  (μ_E + 3σ_E) - (μ_T + 3σ_T)
+    ``stat_min_error``  (μ_E - 3σ_E) - (μ_T - 3σ_T)
+    ``max_error``       max E - max T
+    ``min_error``       min E - min T
+    ``correlation``     Pearson correlation of E and T
+    ``band_<lo>_<hi>_nrmse``  for each band: both *unfiltered* signals
+                        band-passed (:func:`bandpass`, whole record) then
+                        windowed; RMS of the difference / RMS of the truth band
+
+    Note rmse² = mean_error² + rmse_dynamic². Ratios with a zero denominator
+    are ``nan``.
+
+    Parameters
+    ----------
+    truth, estimate : array_like, shape (n,)
+        True and estimated contact force (N), same instants.
+    dt : float
+        Sample time (s).
+    window : None, slice or ndarray of bool, optional
+        Samples to score, applied after filtering (see :func:`statistics`).
+    cutoff_hz : float or None
+        Low-pass cutoff (Hz); ``None`` compares the signals as given.
+    bands : sequence of (lo, hi)
+        Frequency bands (Hz) of the per-band errors; empty for none.
+
+    Returns
+    -------
+    dict of str to float
+    """
+    dt = _dt(dt)
+    truth, estimate = _pair(truth, estimate)
+    mask = _window(window, truth.size)
+    band_list = [_band(b, dt) for b in bands]
+    both = _filtered_pair(truth, estimate, dt, cutoff_hz)
+    t, e = both[mask, 0], both[mask, 1]
+    mu_t, sd_t, _ = _moments(t)
+    mu_e, sd_e, _ = _moments(e)
+    diff = e - t
+    dyn = diff - diff.mean()
+    rmse = float(np.sqrt(np.mean(diff * diff)))
+    rmse_dyn = float(np.sqrt(np.mean(dyn * dyn)))
+    cov = float(np.mean((t - mu_t) * (e - mu_e)))
+    st, se = float(np.abs(t).max()), float(np.abs(e).max())
+    out = {
+        "rmse": rmse,
+        "nrmse": _ratio(rmse, sd_t, st),
+        "rmse_dynamic": rmse_dyn,
+        "nrmse_dynamic": _ratio(rmse_dyn, sd_t, st),
+        "mean_error": mu_e - mu_t,
+        "std_ratio": _ratio(sd_e, sd_t, st),
+        "stat_max_error": (mu_e + 3 * sd_e) - (mu_t + 3 * sd_t),
+        "stat_min_error": (mu_e - 3 * sd_e) - (mu_t - 3 * sd_t),
+        "max_error": float(e.max() - t.max()),
+        "min_error": float(e.min() - t.min()),
+        "correlation": (float("nan") if _is_zero(sd_t, st) or _is_zero(sd_e, se)
+                        else float(np.clip(cov / (sd_t * sd_e), -1.0, 1.0))),
+    }
+    raw = np.column_stack([truth, estimate])
+    scale_raw = float(np.abs(truth).max())
+    for lo, hi in band_list:
+        bp = bandpass(raw, dt, (lo, hi))[mask]
+        d = bp[:, 1] - bp[:, 0]
+        out[_band_key(lo, hi)] = _ratio(
+            float(np.sqrt(np.mean(d * d))), float(np.sqrt(np.mean(bp[:, 0] ** 2))), scale_raw
+        )
+    return out
+
+
+def dynamic_nrmse(truth, estimate, dt, *, window=None,
+                  cutoff_hz: float | None = DEFAULT_CUTOFF_HZ) -> float:
+    """Dynamic NRMSE: RMS of the mean-removed error over σ of the truth.
+
+    Both signals are low-passed at ``cutoff_hz`` (zero phase, whole record),
+    then windowed; ``√mean(((E - μ_E) - (T - μ_T))²) / σ_T``. The same number
+    as ``errors(...)["nrmse_dynamic"]``, without the other metrics. A
+    constant estimate (the prior ``P̂ = F0``) scores exactly 1.
+
+    Parameters
+    ----------
+    truth, estimate : array_like, shape (n,)
+        True and estimated contact force (N), same instants.
+    dt : float
+        Sample time (s).
+    window : None, slice or ndarray of bool, optional
+        Samples scored, applied after filtering (see :func:`window_mask`);
+        ``None``: all.
+    cutoff_hz : float or None
+        Low-pass cutoff (Hz), default the EN 50317 20 Hz; ``None`` scores the
+        signals as given.
+
+    Returns
+    -------
+    float
+        ``nan`` if the truth is constant over the window.
+    """
+    dt = _dt(dt)
+    truth, estimate = _pair(truth, estimate)
+    mask = _window(window, truth.size)
+    both = _filtered_pair(truth, estimate, dt, cutoff_hz)
+    t, e = both[mask, 0], both[mask, 1]
+    _, sd_t, _ = _moments(t)
+    d = (e - e.mean()) - (t - t.mean())
+    return _ratio(float(np.sqrt(np.mean(d * d))), sd_t, float(np.abs(t).max()))
+
+
+def convergence_time(truth, estimate, dt, window, *,
+                     cutoff_hz: float | None = DEFAULT_CUTOFF_HZ,
+                     rms_window_s: float = CONVERGENCE_RMS_WINDOW_S,
+                     factor: float = CONVERGENCE_FACTOR) -> float:
+    """Seconds from the first sample until the estimate's error has settled.
+
+    The error ``E - T`` (both low-passed at ``cutoff_hz``, whole record,
+    means *not* removed: a start-up offset is part of what must settle) is
+    reduced to a forward moving RMS ``r(t)`` over ``[t, t + rms_window_s)``.
+    Its reference is the error's RMS over the report ``window``. The
+    convergence time is the earliest ``t`` from which ``r`` stays within
+    ``factor`` times the reference up to the end of the window: 0 for an
+    estimator that is settled from its first sample.
+
+    Parameters
+    ----------
+    truth, estimate : array_like, shape (n,)
+        True and estimated contact force (N), the record as the estimator got
+        it (its first sample is the switch-on).
+    dt : float
+        Sample time (s).
+    window : slice or ndarray of bool
+        The report window (must not be empty); the convergence is looked for
+        up to its end.
+    cutoff_hz : float or None
+        Low-pass cutoff (Hz); ``None``: unfiltered.
+    rms_window_s : float
+        Length of the moving RMS (s), default 0.5 s.
+    factor : float
+        Allowed ratio of moving to window RMS, default 1.5.
+
+    Returns
+    -------
+    float
+        Convergence time (s). ``inf`` if the error never settles before the
+        window ends (cannot happen for a window longer than ``rms_window_s``
+        unless the error grows at its end); 0.0 for an exact estimate.
+    """
+    dt = _dt(dt)
+    truth, estimate = _pair(truth, estimate)
+    mask = _window(window, truth.size)
+    if not rms_window_s > 0 or not factor >= 1:
+        raise ValueError(f"need rms_window_s > 0 and factor >= 1, got {rms_window_s!r}, "
+                         f"{factor!r}")
+    both = _filtered_pair(truth, estimate, dt, cutoff_hz)
+    err = both[:, 1] - both[:, 0]
+    ref = float(np.sqrt(np.mean(err[mask] ** 2)))
+    if _is_zero(ref, float(np.abs(both[:, 0]).max())):
+        return 0.0
+    w = max(1, int(round(rms_window_s / dt)))
+    last = int(np.flatnonzero(mask)[-1]) + 1  # one past the window's last sample
+    if last < w:
+        raise ValueError(f"window ends after {last} samples, shorter than the "
+                         f"{rms_window_s:g} s moving RMS")
+    csum = np.concatenate([[0.0], np.cumsum(err[:last] ** 2)])
+    rms = np.sqrt(np.maximum(csum[w:] - csum[:-w], 0.0) / w)  # rms[j]: samples j..j+w-1
+    bad = np.flatnonzero(rms > factor * ref)
+    if bad.size == 0:
+        return 0.0
+    if bad[-1] == rms.size - 1:
+        return float("inf")
+    return float((bad[-1] + 1) * dt)
+
+
+def coverage(truth, estimate, variance, window=None, *, z: float = COVERAGE_Z) -> float:
+    """Share of window samples where the truth lies inside the estimate's band.
+
+    The band is ``estimate ± z·√variance`` (default the two-sided 95 %
+    Gaussian band, ``z = 1.96``), on the *unfiltered* signals: the variance an
+    estimator returns is that of its estimate of the sampled force itself. A
+    calibrated estimator scores about 0.95; far less means an overconfident
+    variance (or a mean error the variance does not own, e.g. a wrong F0
+    prior), far more an over-cautious one.
+
+    Parameters
+    ----------
+    truth, estimate : array_like, shape (n,)
+        True and estimated contact force (N).
+    variance : array_like, shape (n,)
+        Variance of the estimate (N²), >= 0.
+    window : None, slice or ndarray of bool, optional
+        Samples evaluated.
+    z : float
+        Half-width of the band in standard deviations.
+
+    Returns
+    -------
+    float
+        Fraction in [0, 1].
+    """
+    truth, estimate = _pair(truth, estimate)
+    var = _signal("variance", variance)
+    if var.shape != truth.shape:
+        raise ValueError(f"variance must have shape {truth.shape}, got {var.shape}")
+    if (var < 0).any():
+        raise ValueError(f"variance must be >= 0, got {var[var < 0][0]!r} "
+                         f"at sample {int(np.flatnonzero(var < 0)[0])}")
+    mask = _window(window, truth.size)
+    inside = np.abs(estimate - truth) <= z * np.sqrt(var)
+    return float(inside[mask].mean())

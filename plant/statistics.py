@@ -1,0 +1,312 @@
+"""EN 50317/50367 statistics of a contact-force signal, and the filters they use.
+
+EN 50317 (measurement) and EN 50367 (acceptance) report, over the central
+spans of a run and in the 0-20 Hz band, the mean Fm, the standard deviation
+σ, the statistical extremes Fm ± 3σ, the actual extremes and the percentage
+of loss of contact. This module computes those figures for one signal
+(:func:`statistics`). It lives in the plant because the plant's own
+EN 50318 validation evaluates its contact force with it; the error metrics of
+an estimate against the truth build on it in :mod:`estimators.scoring`, the
+one metric module that estimators, conformance checks and studies import.
+
+Conventions (used by every function here)
+-----------------------------------------
+* **Filtering first, window second.** Each signal is filtered over the whole
+  record, then the window (central spans) is applied, so the filter's edge
+  effects fall in the discarded run-in and run-out. Keep a period or two of
+  the lowest frequency of interest outside the window at each end (0.1 s for
+  the 20 Hz low-pass, 2-4 s for a 0.5 Hz band edge).
+* **Low-pass** (:func:`lowpass`): Butterworth of order 4, applied forward and
+  backward (``scipy.signal.sosfiltfilt``, odd extension at the ends): zero
+  phase, magnitude ``|H(f)|² ≈ 1 / (1 + (f / f_c)^8)``, i.e. -6 dB at the
+  cutoff (each pass is -3 dB there), -48 dB at 2 f_c, flat to 2e-5 at f_c / 4.
+* **Band-pass** (per-band errors): Butterworth band-pass of order 4 per edge,
+  forward and backward, applied to the *unfiltered* signals (-6 dB at both
+  edges).
+* **Population statistics**: σ with ``ddof=0``; kurtosis is Pearson's
+  (normal = 3, not the excess), the biased moment estimator
+  ``mean((x-μ)^4) / σ^4``.
+* **Loss of contact**: share of the window's samples where the *unfiltered*
+  force is ``<= 0`` N, in percent. The 20 Hz low-pass smears short losses of
+  contact, so the raw force is the one that says whether the contact opened.
+* Quantities that divide by a zero σ (a constant signal) are ``nan``; a σ
+  below ``ZERO_SIGMA_RTOL`` (1e-10) of the signal's peak magnitude counts as
+  zero, since filtering a constant leaves round-off of about 1e-14 of it.
+* **End extension**: each forward-backward filter extends the record by an
+  odd reflection of ``PAD_PERIODS`` (3) periods of its lowest frequency
+  (cutoff, or lower band edge) at both ends, so its start-up transient
+  decays before the record begins (scipy's default of a few dozen samples
+  leaves it in the record).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy import signal
+
+from . import _validate as check
+
+#: EN 50317/50367 evaluation band upper limit (Hz).
+DEFAULT_CUTOFF_HZ = 20.0
+#: Frequency bands (Hz) of the per-band errors.
+DEFAULT_BANDS = ((0.5, 2.0), (2.0, 5.0), (5.0, 10.0), (10.0, 20.0))
+#: Butterworth order of the low-pass and of each band-pass edge (before the forward-backward).
+FILTER_ORDER = 4
+#: Length of the odd extension at each end, in periods of the lowest filter frequency.
+PAD_PERIODS = 3.0
+#: A σ below this fraction of the signal's peak magnitude counts as zero (ratios -> nan).
+ZERO_SIGMA_RTOL = 1e-10
+
+
+# ----------------------------------------------------------------- helpers
+def _dt(dt) -> float:
+    arr = check.positive("dt", dt)
+    if arr.ndim != 0:
+        raise ValueError(f"dt must be a scalar, got {dt!r}")
+    return float(arr)
+
+
+def _signal(name: str, x) -> np.ndarray:
+    arr = check.finite(name, x)
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be 1-D, got shape {arr.shape}")
+    if arr.size < 2:
+        raise ValueError(f"{name} must have at least 2 samples, got {arr.size}")
+    return arr
+
+
+def _filtfilt(sos: np.ndarray, x: np.ndarray, what: str, f_low: float, dt: float) -> np.ndarray:
+    """sosfiltfilt with an odd extension of PAD_PERIODS periods of ``f_low``.
+
+    scipy's default extension (3 × 2 × sections + 3 samples) is too short for
+    a low band edge: the start-up transient of the filter then lands in the
+    record (10 % error on a rejected-band figure 2 s into the record at a
+    0.5 Hz edge). The odd extension continues value and slope, and a few
+    periods let the start-up transient decay before the record begins.
+    """
+    ntaps = 2 * len(sos) + 1
+    ntaps -= min((sos[:, 2] == 0).sum(), (sos[:, 5] == 0).sum())
+    minimum = 3 * ntaps  # scipy's default pad length
+    n = x.shape[0]
+    if n <= minimum:
+        raise ValueError(f"signal too short for the {what}: {n} samples, need > {minimum}")
+    padlen = min(n - 1, max(minimum, int(np.ceil(PAD_PERIODS / (f_low * dt)))))
+    return signal.sosfiltfilt(sos, x, axis=0, padlen=padlen)
+
+
+def _window(window, n: int) -> np.ndarray:
+    """Boolean mask of length ``n`` from None, a boolean mask or a slice."""
+    if window is None:
+        mask = np.ones(n, dtype=bool)
+    elif isinstance(window, slice):
+        mask = np.zeros(n, dtype=bool)
+        mask[window] = True
+    else:
+        mask = np.asarray(window)
+        if mask.dtype != bool or mask.shape != (n,):
+            raise ValueError(
+                f"window must be None, a slice or a boolean mask of shape ({n},), "
+                f"got dtype {mask.dtype} shape {mask.shape}"
+            )
+    count = int(mask.sum())
+    if count < 2:
+        raise ValueError(f"window must select at least 2 samples, got {count}")
+    return mask
+
+
+def _is_zero(value: float, scale: float) -> bool:
+    """Whether a σ (or RMS) ``value`` is zero relative to the peak magnitude ``scale``."""
+    return not value > ZERO_SIGMA_RTOL * scale
+
+
+def _ratio(num: float, den: float, scale: float) -> float:
+    """``num / den``, or nan if ``den`` (a σ or an RMS, in the units of ``scale``) is zero
+    relative to ``scale`` (round-off). Never pass a power of a σ as ``den``: test the σ
+    itself (see :func:`_moments`)."""
+    return float("nan") if _is_zero(den, scale) else float(num / den)
+
+
+# ----------------------------------------------------------------- filters
+def lowpass(x, dt, cutoff_hz: float = DEFAULT_CUTOFF_HZ) -> np.ndarray:
+    """Zero-phase low-pass filter (EN 50317 0-20 Hz evaluation band).
+
+    Butterworth of order 4 designed at ``cutoff_hz`` and applied forward and
+    backward with ``scipy.signal.sosfiltfilt`` (odd extension at the ends):
+    no phase shift, magnitude ``|H|²`` (-6 dB at ``cutoff_hz``).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (n, k)
+        Signal(s), filtered along axis 0.
+    dt : float
+        Sample time (s).
+    cutoff_hz : float
+        Cutoff (Hz) of each pass, below the Nyquist rate ``0.5 / dt``.
+
+    Returns
+    -------
+    ndarray
+        Filtered signal, same shape as ``x``.
+    """
+    dt = _dt(dt)
+    x = check.finite("x", x)
+    if x.ndim not in (1, 2):
+        raise ValueError(f"x must be 1-D or 2-D, got shape {x.shape}")
+    fc = float(check.positive("cutoff_hz", cutoff_hz))
+    nyq = 0.5 / dt
+    if fc >= nyq:
+        raise ValueError(f"cutoff_hz must be below the Nyquist rate {nyq:g} Hz, got {fc!r}")
+    sos = signal.butter(FILTER_ORDER, fc, fs=1.0 / dt, output="sos")
+    return _filtfilt(sos, x, f"{fc:g} Hz low-pass", fc, dt)
+
+
+def bandpass(x, dt, band: tuple[float, float]) -> np.ndarray:
+    """Zero-phase band-pass: Butterworth order 4 per edge, forward and backward.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (n, k)
+        Signal(s), filtered along axis 0.
+    dt : float
+        Sample time (s).
+    band : (float, float)
+        Lower and upper edge (Hz), ``0 < lo < hi < 0.5 / dt``; each edge is
+        -6 dB after the two passes.
+    """
+    dt = _dt(dt)
+    x = check.finite("x", x)
+    lo, hi = _band(band, dt)
+    sos = signal.butter(FILTER_ORDER, [lo, hi], btype="band", fs=1.0 / dt, output="sos")
+    return _filtfilt(sos, x, f"{lo:g}-{hi:g} Hz band-pass", lo, dt)
+
+
+def _band(band, dt: float) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in band)
+    except (TypeError, ValueError):
+        raise ValueError(f"band must be a pair (lo, hi) in Hz, got {band!r}") from None
+    nyq = 0.5 / dt
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi < nyq):
+        raise ValueError(f"band must satisfy 0 < lo < hi < {nyq:g} Hz, got {band!r}")
+    return lo, hi
+
+
+def window_mask(n: int, dt: float, *, start: float | None = None, stop: float | None = None,
+                t0: float = 0.0) -> np.ndarray:
+    """Boolean mask selecting ``start <= t < stop`` in a record of ``n`` samples.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples; sample ``i`` is at ``t = t0 + i·dt``.
+    dt : float
+        Sample time (s).
+    start, stop : float, optional
+        Window limits (s, same clock as ``t0``); ``None`` means the start or
+        the end of the record. A sample at exactly ``start`` is included, one
+        at ``stop`` is not (to within 1e-9 dt, so float round-off in
+        ``t0 + i·dt`` does not move the edges).
+    t0 : float
+        Time of the first sample (s).
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"n must be a positive integer, got {n!r}")
+    dt = _dt(dt)
+    t0 = float(check.finite("t0", t0))
+    t = t0 + dt * np.arange(n)
+    eps = 1e-9 * dt
+    mask = np.ones(n, dtype=bool)
+    if start is not None:
+        mask &= t >= float(check.finite("start", start)) - eps
+    if stop is not None:
+        mask &= t < float(check.finite("stop", stop)) - eps
+    if start is not None and stop is not None and not start < stop:
+        raise ValueError(f"start must be before stop, got start={start!r}, stop={stop!r}")
+    return mask
+
+
+# -------------------------------------------------------------- statistics
+@dataclass(frozen=True)
+class Statistics:
+    """EN 50317/50367 statistics of one force signal (N, except as stated).
+
+    Attributes
+    ----------
+    mean, std : float
+        Mean Fm and standard deviation σ (population, ``ddof=0``).
+    stat_max, stat_min : float
+        Statistical extremes Fm + 3σ and Fm - 3σ.
+    max, min : float
+        Actual extremes of the filtered signal in the window.
+    kurtosis : float
+        Pearson kurtosis (normal = 3; a sine gives 1.5), ``nan`` if σ = 0.
+    loss_of_contact_pct : float
+        Share of window samples whose *unfiltered* force is ``<= 0``, in %.
+    """
+
+    mean: float
+    std: float
+    stat_max: float
+    stat_min: float
+    max: float
+    min: float
+    kurtosis: float
+    loss_of_contact_pct: float
+
+    def as_dict(self) -> dict[str, float]:
+        """Field name -> value, in declaration order."""
+        return asdict(self)
+
+
+def _moments(x: np.ndarray) -> tuple[float, float, float]:
+    mu = float(x.mean())
+    d = x - mu
+    sigma = float(np.sqrt(np.mean(d * d)))
+    scale = float(np.abs(x).max())
+    # test σ itself: σ⁴ against ZERO_SIGMA_RTOL·peak⁴ would call any σ < 3e-3·peak zero
+    kurt = float("nan") if _is_zero(sigma, scale) else float(np.mean(d**4)) / sigma**4
+    return mu, sigma, kurt
+
+
+def statistics(force, dt, window=None, cutoff_hz: float | None = DEFAULT_CUTOFF_HZ) -> Statistics:
+    """Statistics of a force record as EN 50317/50367 report them.
+
+    Parameters
+    ----------
+    force : array_like, shape (n,)
+        Contact force (N), uniformly sampled.
+    dt : float
+        Sample time (s).
+    window : None, slice or ndarray of bool, optional
+        Samples to evaluate (the central spans), applied *after* filtering the
+        whole record; ``None`` means all samples. See :func:`window_mask`.
+    cutoff_hz : float or None
+        Zero-phase low-pass cutoff (Hz), see :func:`lowpass`; ``None`` skips
+        the filter (the signal is already filtered).
+
+    Returns
+    -------
+    Statistics
+    """
+    dt = _dt(dt)
+    raw = _signal("force", force)
+    mask = _window(window, raw.size)
+    filt = raw if cutoff_hz is None else lowpass(raw, dt, cutoff_hz)
+    x = filt[mask]
+    mu, sigma, kurt = _moments(x)
+    return Statistics(
+        mean=mu,
+        std=sigma,
+        stat_max=mu + 3 * sigma,
+        stat_min=mu - 3 * sigma,
+        max=float(x.max()),
+        min=float(x.min()),
+        kurtosis=kurt,
+        loss_of_contact_pct=100.0 * float(np.mean(raw[mask] <= 0.0)),
+    )
