@@ -234,6 +234,14 @@ def convergence_time(truth, estimate, dt, window, *,
     factor : float
         Allowed ratio of moving to window RMS, default 1.5.
 
+    Notes
+    -----
+    The reference is the window's own error level, so a transient that lasts
+    through the whole window (a slow offset decaying over many seconds)
+    inflates the reference and reads as converged early: read the figure
+    beside the mean error and the NRMSE of the same window, or against the
+    same estimator started at rest.
+
     Returns
     -------
     float
