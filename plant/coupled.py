@@ -252,9 +252,13 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
     dt : float
         Time step (s), at most 2 ms; the contact point may not cross more than
         one element per step.
-    x_start, x_end : float, optional
-        Start and end of the pantograph's run (m); default from one span after
-        the line start to one span after the report window.
+    x_start : float, optional
+        Start of the pantograph's run (m). Default: the first dropper bay
+        after one span from the line start at which the static uplift under
+        F0 slackens no dropper (see :func:`default_x_start`).
+    x_end : float, optional
+        End of the run (m); default one span after the report window (at most
+        half a span before the line end).
     window : (float, float), optional
         Report window (m); default the two central spans.
     modal_fmax : float
@@ -280,15 +284,21 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
     window = tuple(float(w) for w in check.finite("window", window).ravel())
     if len(window) != 2 or not 0 < window[0] < window[1] < length:
         raise ValueError(f"window must be (start, stop) inside (0, {length!r}) m, got {window!r}")
-    x0 = min(span, window[0]) if x_start is None else float(check.finite("x_start", x_start))
+    x0 = None if x_start is None else float(check.finite("x_start", x_start))
     x1 = (min(window[1] + span, length - span / 2) if x_end is None
           else float(check.finite("x_end", x_end)))
-    if not (0 < x0 < x1 < length):
-        raise ValueError(f"run from x_start {x0!r} m to x_end {x1!r} m must lie inside "
-                         f"(0, {length!r}) m")
-    if x0 > window[0] or x1 < window[1]:
-        raise ValueError(f"the run ({x0:g}-{x1:g} m) must cover the report window "
-                         f"({window[0]:g}-{window[1]:g} m) and start before it")
+    if x0 is not None:
+        if not (0 < x0 < x1 < length):
+            raise ValueError(f"run from x_start {x0!r} m to x_end {x1!r} m must lie inside "
+                             f"(0, {length!r}) m")
+        if x0 > window[0]:
+            raise ValueError(f"the run ({x0:g}-{x1:g} m) must cover the report window "
+                             f"({window[0]:g}-{window[1]:g} m) and start before it")
+    if not x1 < length:
+        raise ValueError(f"x_end {x1!r} m must lie inside (0, {length!r}) m")
+    if x1 < window[1]:
+        raise ValueError(f"x_end {x1!r} m must not end the run before the end of the report "
+                         f"window ({window[0]:g}-{window[1]:g} m)")
     modal_fmax = float(check.positive("modal_fmax", modal_fmax))
     nm = Newmark(dt)
     if model == "fe":
@@ -304,11 +314,14 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
     f0 = pantograph.static_force
 
     # initial state: catenary statically loaded by F0 at x0, pantograph in equilibrium
-    loc = _locate(mesh, x0)
-    w_static, s_static = cat.set_static_load(loc, f0)
-    if np.any(static.dropper_tension + catenary.dropper_stiffness * s_static < 0):
-        raise ValueError(f"x_start {x0!r} m: the static uplift there slackens a dropper; "
-                         "start the run between droppers")
+    if x0 is None:
+        x0, loc, w_static = _default_start(cat, catenary, window, f0)
+    else:
+        loc = _locate(mesh, x0)
+        w_static, s_static = cat.set_static_load(loc, f0)
+        if _slackens(catenary, s_static):
+            raise ValueError(f"x_start {x0!r} m: the static uplift there slackens a dropper; "
+                             "start the run between droppers")
     head0 = _static_height(mesh, static, np.array([x0]))[0] + w_static + f0 / k_c
 
     n_steps = int(np.floor((x1 - x0) / (v * dt))) + 1
@@ -336,6 +349,88 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
         catenary=catenary.name, pantograph=pantograph.name, model=model,
         static_force=f0,
     )
+
+
+def default_x_start(catenary: Catenary, pantograph: Pantograph,
+                    window: tuple[float, float] | None = None) -> float:
+    """The start :func:`run` uses when ``x_start`` is not given.
+
+    Rule: the midpoint of a dropper bay (between two adjacent droppers of one
+    span), the first one after the first span of the line (clear of the
+    anchoring at the line end), at which the static uplift of the contact
+    wire under the static force F0 slackens no dropper; it must lie at or
+    before the start of the report window (if no bay after the first span
+    does, the bays before it are tried from the last one back).
+
+    Why between droppers: the run starts from the static state under F0, and
+    the linear static model is only valid with every dropper taut. At a
+    support the wire is held only by the hinged steady arm, so F0 lifts it
+    (27 mm on ``en50318-2002``) and with it the dropper next to the support,
+    whose tension is small on a pre-sagged line: on ``benchmark-2015`` the
+    support at 55 m and the first bay at 62.4 m both slacken it, the next bay
+    does not. Defaults (default window, F0 = 120 N): 67.6875 m on
+    ``en50318-2002`` (172 m of run-in before the window at 240 m),
+    68.125 m on ``benchmark-2015`` (152 m before 220 m).
+
+    Parameters
+    ----------
+    catenary, pantograph
+        The plant (the pantograph only for its static force).
+    window : (float, float), optional
+        Report window (m); default the two central spans, as in :func:`run`.
+
+    Returns
+    -------
+    float
+        The start position (m).
+    """
+    span = catenary.span
+    if window is None:
+        mid = catenary.n_spans // 2
+        window = ((mid - 1) * span, (mid + 1) * span)
+    cat = _StaticOnly(catenary)
+    return _default_start(cat, catenary, window, pantograph.static_force)[0]
+
+
+class _StaticOnly:
+    """Static solve of the catenary alone (K u = f), for :func:`default_x_start`."""
+
+    def __init__(self, catenary: Catenary):
+        self.mesh = catenary.mesh
+        self._lu = spla.splu(self.mesh.matrices[0].tocsc())
+        self.cw_d = self.mesh.cw_dof(self.mesh.dropper_nodes)
+        self.mw_d = self.mesh.mw_dof(self.mesh.dropper_nodes)
+
+    def set_static_load(self, loc, force):
+        _, idx, w = loc
+        f = np.zeros(self.mesh.n_free)
+        np.add.at(f, idx, w * force)
+        u = self._lu.solve(f)
+        return float(w @ u[idx]), u[self.mw_d] - u[self.cw_d]
+
+
+def _slackens(catenary: Catenary, s_static) -> bool:
+    """Whether a static dropper elongation ``s`` (MW minus CW) leaves a dropper slack."""
+    tension = catenary.mesh.static_state.dropper_tension + catenary.dropper_stiffness * s_static
+    return bool(np.any(tension < 0))
+
+
+def _default_start(cat, catenary: Catenary, window, f0):
+    """Apply the rule of :func:`default_x_start` with the solver ``cat``; returns
+    (x0, its location, the static CW displacement there) with ``cat`` left in
+    the static state under F0 at x0."""
+    d = np.asarray(catenary.droppers)
+    bays = ((np.arange(catenary.n_spans)[:, None] * catenary.span)
+            + 0.5 * (d[1:] + d[:-1])[None, :]).ravel()
+    bays = bays[bays <= window[0]]
+    after = bays[bays >= catenary.span]
+    for x in np.concatenate([after, bays[bays < catenary.span][::-1]]):
+        loc = _locate(catenary.mesh, float(x))
+        w_static, s_static = cat.set_static_load(loc, f0)
+        if not _slackens(catenary, s_static):
+            return float(x), loc, w_static
+    raise ValueError(f"no dropper bay before the report window start {window[0]:g} m where "
+                     f"the static uplift under F0 = {f0:g} N slackens no dropper; give x_start")
 
 
 def _time_loop(cat, pan, xs, w0s, head0, f0, k_c, k_d, t0, out) -> None:
