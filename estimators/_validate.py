@@ -13,6 +13,7 @@ import numbers
 import numpy as np
 
 from plant import _validate as _plant
+from plant._validate import InputError
 
 
 def real(name: str, value) -> float:
@@ -20,7 +21,7 @@ def real(name: str, value) -> float:
     if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
         value = value.item()
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
+        raise InputError(f"{name} must be a real number, got {value!r}")
     return float(_plant.finite(name, float(value)))
 
 
@@ -42,7 +43,7 @@ def bounded(name: str, value, lo: float, hi: float, *, lo_open: bool = True,
     ok_hi = v < hi if hi_open else v <= hi
     if not (ok_lo and ok_hi):
         left, right = ("(" if lo_open else "["), (")" if hi_open else "]")
-        raise ValueError(f"{name} must be in {left}{lo:g}, {hi:g}{right}, got {value!r}")
+        raise InputError(f"{name} must be in {left}{lo:g}, {hi:g}{right}, got {value!r}")
     return v
 
 
@@ -50,7 +51,7 @@ def integer(name: str, value, minimum: int) -> int:
     """An integer (not a bool, not a float) >= ``minimum``."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
             or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
 
 
@@ -60,17 +61,17 @@ def interval(name: str, value, lo: float, hi: float) -> tuple[float, float]:
         low, high = value
         low, high = real(name, low), real(name, high)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a pair (low, high) of finite numbers, "
+        raise InputError(f"{name} must be a pair (low, high) of finite numbers, "
                          f"got {value!r}") from None
     if not lo < low < high < hi:
-        raise ValueError(f"{name} must satisfy {lo:g} < low < high < {hi:g}, got {value!r}")
+        raise InputError(f"{name} must satisfy {lo:g} < low < high < {hi:g}, got {value!r}")
     return low, high
 
 
 def option(name: str, value, options) -> str:
     """One of ``options`` (strings); suggests the closest on failure."""
     if not isinstance(value, str):
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, options))}, "
+        raise InputError(f"{name} must be one of {', '.join(map(repr, options))}, "
                          f"got {value!r}")
     return _plant.choice(name, value, options)
 
@@ -79,5 +80,5 @@ def below_nyquist(name: str, value: float, dt: float) -> float:
     """A frequency (Hz, already checked) below the Nyquist rate ``0.5 / dt``."""
     nyquist = 0.5 / dt
     if not value < nyquist:
-        raise ValueError(f"{name} must be below the Nyquist rate {nyquist:g} Hz, got {value!r}")
+        raise InputError(f"{name} must be below the Nyquist rate {nyquist:g} Hz, got {value!r}")
     return value

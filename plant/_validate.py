@@ -1,9 +1,23 @@
-"""Input checks shared by the plant: every failure is a one-line ``ValueError``
-that names the offending parameter and its value."""
+"""Input checks shared by the plant: every failure is a one-line
+:class:`InputError` (a ``ValueError``) that names the offending parameter and
+its value.
+
+:class:`InputError` is the project's type for *bad input* (arguments, config
+files, data): the CLI turns it, and only it, into ``error: ...`` and exit
+status 2. Any other exception is a bug and keeps its traceback.
+"""
 
 from __future__ import annotations
 
 import numpy as np
+
+
+class InputError(ValueError):
+    """Bad user input: an argument, a config value or a data file is not acceptable.
+
+    A ``ValueError`` subclass, so code that catches ``ValueError`` keeps
+    working; the CLI reports it as one line and exits with status 2.
+    """
 
 
 def _fmt(arr: np.ndarray, idx: int) -> str:
@@ -17,7 +31,7 @@ def finite(name: str, value) -> np.ndarray:
     bad = ~np.isfinite(arr)
     if bad.any():
         idx = np.flatnonzero(bad.ravel())[0]
-        raise ValueError(f"{name} must be finite, got {_fmt(arr, idx)}")
+        raise InputError(f"{name} must be finite, got {_fmt(arr, idx)}")
     return arr
 
 
@@ -26,7 +40,7 @@ def positive(name: str, value) -> np.ndarray:
     bad = arr <= 0
     if bad.any():
         idx = np.flatnonzero(bad.ravel())[0]
-        raise ValueError(f"{name} must be > 0, got {_fmt(arr, idx)}")
+        raise InputError(f"{name} must be > 0, got {_fmt(arr, idx)}")
     return arr
 
 
@@ -35,7 +49,7 @@ def non_negative(name: str, value) -> np.ndarray:
     bad = arr < 0
     if bad.any():
         idx = np.flatnonzero(bad.ravel())[0]
-        raise ValueError(f"{name} must be >= 0, got {_fmt(arr, idx)}")
+        raise InputError(f"{name} must be >= 0, got {_fmt(arr, idx)}")
     return arr
 
 
@@ -48,4 +62,4 @@ def choice(name: str, value: str, options) -> str:
         return value
     close = difflib.get_close_matches(str(value), options, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
-    raise ValueError(f"unknown {name} {value!r}{hint} (known: {', '.join(options)})")
+    raise InputError(f"unknown {name} {value!r}{hint} (known: {', '.join(options)})")
