@@ -1,6 +1,6 @@
 """Compiled time loop of the modal model (numba).
 
-The same algorithm as the Python loop of :func:`plant.coupled.run` driving a
+The same algorithm as the Python loop of :func:`plant.coupled.run` (``_time_loop``) driving a
 :class:`plant.modal.ModalSolver`: Newmark predictor per mode, the contact /
 dropper complementarity problem solved by the same active-set iteration,
 superposition, Newmark update. ``tests/test_coupled.py`` proves the two loops

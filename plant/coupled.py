@@ -1,8 +1,8 @@
-"""Coupled pantograph-catenary run: one time integrator, two catenary solvers.
+"""Coupled pantograph-catenary run: one time loop, two catenary solvers.
 
-Time integration is Newmark's average-acceleration rule (γ = 1/2, β = 1/4:
-unconditionally stable, no numerical damping) applied to catenary and
-pantograph alike. The only nonlinear elements are local:
+Time integration is Newmark's average-acceleration rule (plant/newmark.py)
+applied to catenary and pantograph alike. The only nonlinear elements are
+local:
 
 * the contact, a penalty spring ``λ = k_c max(0, δ)`` on the penetration
   ``δ = y_head - w_cw(x)`` that cannot pull (loss of contact is counted);
@@ -13,163 +13,46 @@ pantograph alike. The only nonlinear elements are local:
 Each step first solves the linear predictor with no local forces, then the
 small complementarity problem for the local forces exactly (active-set
 iteration on the Newmark effective compliances), then superposes. The
-catenary solver is either the sparse FE model (:class:`FESolver`, the oracle)
-or the truncated modal model (:class:`ModalSolver`, fast, in plant/modal.py).
+catenary solver is either the sparse FE model (:class:`plant.fe.FESolver`,
+the oracle) or the truncated modal model (:class:`plant.modal.ModalSolver`,
+fast); both implement :class:`plant.solver.CatenarySolver`, whose docstring
+gives the call order this loop follows. This module holds the run driver
+(:func:`run`, :func:`default_x_start`), the pantograph's integrator and the
+local complementarity solve; it imports the solvers, never the reverse.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
-from functools import partial
 
 import numpy as np
 import scipy.sparse.linalg as spla
 
 from . import _validate as check
 from .catenary import Catenary
+from .fe import FESolver
+from .modal import ModalSolver
+from .newmark import BETA, GAMMA, MAX_DT, Newmark
 from .pantograph import Pantograph
 from .record import RunRecord
+from .solver import CatenarySolver, locate, locate_all
 
-BETA, GAMMA = 0.25, 0.5
-MAX_DT = 2.0e-3  # 25 samples per period at 20 Hz, the top of the EN 50317 band
-
-
-@dataclass(frozen=True)
-class Newmark:
-    """Newmark constants for a step ``dt``."""
-
-    dt: float
-
-    @property
-    def a0(self):
-        return 1.0 / (BETA * self.dt**2)
-
-    @property
-    def a1(self):
-        return GAMMA / (BETA * self.dt)
-
-    @property
-    def a2(self):
-        return 1.0 / (BETA * self.dt)
-
-    @property
-    def a3(self):
-        return 1.0 / (2 * BETA) - 1.0
-
-    @property
-    def a4(self):
-        return GAMMA / BETA - 1.0
-
-    @property
-    def a5(self):
-        return self.dt / 2.0 * (GAMMA / BETA - 2.0)
-
-    def rhs(self, u, v, a):
-        """The (mass, damping) parts of the effective load: M @ first + C @ second."""
-        return (self.a0 * u + self.a2 * v + self.a3 * a,
-                self.a1 * u + self.a4 * v + self.a5 * a)
-
-    def advance(self, u_new, u, v, a):
-        a_new = self.a0 * (u_new - u) - self.a2 * v - self.a3 * a
-        v_new = v + self.dt * ((1 - GAMMA) * a + GAMMA * a_new)
-        return v_new, a_new
-
-
-class CatenarySolver:
-    """What both catenary solvers share: superposing the local corrections."""
-
-    fb_drop: np.ndarray  # response to unit dropper corrections, one column each
-
-    def combine(self, u_lin, resp_c, lam, tau, active):
-        """Predictor + λ × contact response + Σ τ_j × dropper-correction responses."""
-        u = u_lin + lam * resp_c
-        if active.size:
-            u = u + self.fb_drop[:, active] @ tau
-        return u
-
-
-class FESolver(CatenarySolver):
-    """Sparse FE catenary (consistent mass), Newmark on every dof: the oracle."""
-
-    name = "fe"
-
-    def __init__(self, cat: Catenary, nm: Newmark):
-        mesh = cat.mesh
-        self.mesh = mesh
-        self.k, self.m = mesh.matrices
-        self.c = mesh.damping()
-        self.nm = nm
-        keff = (self.k + nm.a0 * self.m + nm.a1 * self.c).tocsc()
-        self._lu = spla.splu(keff)
-        self._static_lu = spla.splu(self.k.tocsc())
-        n = mesh.n_free
-        self.u = np.zeros(n)
-        self.v = np.zeros(n)
-        self.a = np.zeros(n)
-        self.cw_d = mesh.cw_dof(mesh.dropper_nodes)
-        self.mw_d = mesh.mw_dof(mesh.dropper_nodes)
-        # responses to unit dropper forces b_j = e_cw - e_mw (push CW up, MW down)
-        b = np.zeros((n, self.cw_d.size))
-        cols = np.arange(self.cw_d.size)
-        b[self.cw_d, cols] = 1.0
-        b[self.mw_d, cols] = -1.0
-        self.fb_drop = self._lu.solve(b)
-        self.sup_dofs = mesh.cw_dof(mesh.support_nodes)
-
-    def set_static_load(self, loc, force):
-        """Static state under ``force`` at the contact point; returns the CW
-        displacement there and the dropper s."""
-        _, idx, w = loc
-        f = np.zeros(self.mesh.n_free)
-        np.add.at(f, idx, w * force)
-        self.u = self._static_lu.solve(f)
-        return self.cw_at(self.u, loc), self.dropper_s(self.u)
-
-    def predictor(self):
-        rm, rc = self.nm.rhs(self.u, self.v, self.a)
-        return self._lu.solve(self.m @ rm + self.c @ rc)
-
-    def contact_response(self, loc):
-        _, idx, w = loc
-        f = np.zeros(self.mesh.n_free)
-        np.add.at(f, idx, w)
-        return self._lu.solve(f)
-
-    def cw_at(self, u, loc):
-        return float(loc[2] @ u[loc[1]])
-
-    def dropper_s(self, u):
-        return u[self.mw_d] - u[self.cw_d]
-
-    def response_s(self, resp):
-        """s at every dropper for a response vector (or matrix of columns)."""
-        return resp[self.mw_d] - resp[self.cw_d]
-
-    def commit(self, u_new):
-        self.v, self.a = self.nm.advance(u_new, self.u, self.v, self.a)
-        self.u = u_new
-
-    def support_uplift(self, loc, lam, tau, active):
-        return np.where(self.sup_dofs >= 0, self.u[self.sup_dofs], 0.0)
-
-    def contact_self(self, loc, resp_c):
-        """CW displacement at the contact point per unit contact force."""
-        return self.cw_at(resp_c, loc)
-
-    def contact_s(self, loc, resp_c):
-        """Dropper s per unit contact force."""
-        return self.response_s(resp_c)
-
-    def dropper_block(self):
-        """Dropper s per unit dropper correction (droppers x droppers)."""
-        return self.response_s(self.fb_drop)
-
-    def contact_cw_of_dropper(self, loc):
-        return loc[2] @ self.fb_drop[loc[1], :]
+# re-exported: other layers and older code import these from here
+__all__ = ["BETA", "GAMMA", "MAX_DT", "CatenarySolver", "FESolver", "ModalSolver", "Newmark",
+           "PantographSolver", "default_x_start", "run"]
 
 
 class PantographSolver:
-    """The pantograph chain, deviations from static equilibrium under F0."""
+    """The pantograph chain, deviations from static equilibrium under F0.
+
+    Integrated with the same Newmark rule and step as the catenary; its
+    compliance at the head per unit contact force enters the local solve.
+
+    Parameters
+    ----------
+    panto : Pantograph
+        The chain.
+    nm : Newmark
+        Integration constants of the run's step.
+    """
 
     def __init__(self, panto: Pantograph, nm: Newmark):
         self.p = panto
@@ -187,11 +70,13 @@ class PantographSolver:
         self.a = np.zeros(n)
 
     def predictor(self, f0):
+        """Newmark predictor of the next step with the contact force held at F0."""
         rm, rc = self.nm.rhs(self.u, self.v, self.a)
         # P = F0 is the equilibrium: the deviation force is b_p (P - F0)
         return self.keff_inv @ (self.m @ rm + self.c @ rc - self.b_p * f0)
 
     def commit(self, u_new):
+        """Accept ``u_new``; Newmark update of velocity and acceleration."""
         self.v, self.a = self.nm.advance(u_new, self.u, self.v, self.a)
         self.u = u_new
 
@@ -301,12 +186,8 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
                          f"window ({window[0]:g}-{window[1]:g} m)")
     modal_fmax = float(check.positive("modal_fmax", modal_fmax))
     nm = Newmark(dt)
-    if model == "fe":
-        cat = FESolver(catenary, nm)
-    else:
-        from .modal import ModalSolver
-
-        cat = ModalSolver(catenary, nm, fmax=modal_fmax)
+    cat: CatenarySolver = (FESolver(catenary, nm) if model == "fe"
+                           else ModalSolver(catenary, nm, fmax=modal_fmax))
     pan = PantographSolver(pantograph, nm)
     mesh = catenary.mesh
     static = mesh.static_state
@@ -317,7 +198,7 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
     if x0 is None:
         x0, loc, w_static = _default_start(cat, catenary, window, f0)
     else:
-        loc = _locate(mesh, x0)
+        loc = locate(mesh, x0)
         w_static, s_static = cat.set_static_load(loc, f0)
         if _slackens(catenary, s_static):
             raise ValueError(f"x_start {x0!r} m: the static uplift there slackens a dropper; "
@@ -337,9 +218,12 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
     uplift[0] = cat.support_uplift(loc, f0, np.zeros(0), np.zeros(0, int))
     w0s = _static_height(mesh, static, xs)
     out = {"force": force, "states": states, "acc": accel, "uplift": uplift, "slack": slack}
-    loop = cat.integrate if (model == "modal" and kernel == "compiled") else \
-        partial(_time_loop, cat)
-    loop(pan, xs, w0s, head0, f0, k_c, catenary.dropper_stiffness, static.dropper_tension, out)
+    args = (pan, xs, w0s, head0, f0, k_c, catenary.dropper_stiffness, static.dropper_tension,
+            out)
+    if model == "modal" and kernel == "compiled":
+        cat.integrate(*args)  # ModalSolver only: the compiled copy of _time_loop
+    else:
+        _time_loop(cat, *args)
     if np.isnan(force).any():
         raise RuntimeError("run diverged")
     return RunRecord(
@@ -425,7 +309,7 @@ def _default_start(cat, catenary: Catenary, window, f0):
     bays = bays[bays <= window[0]]
     after = bays[bays >= catenary.span]
     for x in np.concatenate([after, bays[bays < catenary.span][::-1]]):
-        loc = _locate(catenary.mesh, float(x))
+        loc = locate(catenary.mesh, float(x))
         w_static, s_static = cat.set_static_load(loc, f0)
         if not _slackens(catenary, s_static):
             return float(x), loc, w_static
@@ -433,10 +317,13 @@ def _default_start(cat, catenary: Catenary, window, f0):
                      f"the static uplift under F0 = {f0:g} N slackens no dropper; give x_start")
 
 
-def _time_loop(cat, pan, xs, w0s, head0, f0, k_c, k_d, t0, out) -> None:
+def _time_loop(cat: CatenarySolver, pan, xs, w0s, head0, f0, k_c, k_d, t0, out) -> None:
     """The time loop both catenary solvers share (the modal model also has a
-    compiled copy, ``ModalSolver.integrate``); fills the ``out`` arrays from step 1."""
-    locs = _locate_all(cat.mesh, xs)
+    compiled copy, ``ModalSolver.integrate``); fills the ``out`` arrays from step 1.
+
+    Calls ``cat`` in the order :class:`plant.solver.CatenarySolver` documents.
+    """
+    locs = locate_all(cat.mesh, xs)
     w_dd = -k_d * cat.dropper_block()
     active = np.zeros(0, int)
     n_p = pan.p.n
@@ -463,19 +350,6 @@ def _time_loop(cat, pan, xs, w0s, head0, f0, k_c, k_d, t0, out) -> None:
         out["uplift"][i] = cat.support_uplift(loc, lam, tau, active)
         out["slack"][i, active] = True
         active = active[tau > 0]
-
-
-def _locate_all(mesh, xs):
-    """Per position: (element, free dofs, Hermite weights) of the CW; fixed dofs
-    get index 0 and weight 0 so every solver can use them unmasked."""
-    e, idx, w = mesh.cw_elements(xs)
-    fixed = idx < 0
-    idx, w = np.where(fixed, 0, idx), np.where(fixed, 0.0, w)
-    return [(int(e[i]), idx[i], w[i]) for i in range(e.size)]
-
-
-def _locate(mesh, x):
-    return _locate_all(mesh, np.array([x], dtype=float))[0]
 
 
 def _static_height(mesh, static, xs):

@@ -5,7 +5,8 @@ modes come from the same mesh but with the HRZ-lumped (diagonal) mass matrix,
 and only the modes up to ``fmax`` are kept; each mode is integrated with the
 same Newmark rule, so the cost per step is O(number of modes). Rayleigh
 damping is diagonal in the modal basis (ζ_i = α/(2ω_i) + βω_i/2). Dropper
-slack and the moving contact enter as local corrections (plant/coupled.py).
+slack and the moving contact enter as local corrections (plant/solver.py,
+plant/coupled.py).
 
 Modes are cached on disk (``$PANTOBENCH_CACHE`` or ``~/.cache/pantobench``),
 keyed by a hash of every catenary field that changes K or M.
@@ -25,7 +26,8 @@ import scipy.sparse as sp
 
 from ._io import atomic_write
 from .catenary import Catenary
-from .coupled import CatenarySolver
+from .newmark import GAMMA, Newmark
+from .solver import CatenarySolver
 
 _CACHE_VERSION = 2
 _MODE_FIELDS = ("n_spans", "span", "droppers", "contact_wire", "messenger", "dropper_stiffness",
@@ -167,16 +169,33 @@ def cached_modal_data(cat: Catenary, fmax: float) -> dict[str, np.ndarray]:
 
 
 class ModalSolver(CatenarySolver):
-    """Truncated modal catenary with the interface of ``coupled.FESolver``.
+    """Truncated modal catenary, a :class:`plant.solver.CatenarySolver`.
 
     Everything is indexed by CW position (``cw_pos`` maps a free dof to it);
     the modal part of each local compliance is computed per step from the mode
     shapes (O(modes)), the static residual part read from cached tables.
+
+    Parameters
+    ----------
+    cat : Catenary
+        The line.
+    nm : Newmark
+        Integration constants of the run's step.
+    fmax : float
+        Highest mode kept (Hz).
+
+    Notes
+    -----
+    :meth:`contact_response` keeps the mode shapes at the contact point and
+    their dropper elongations; :meth:`cw_at`, :meth:`contact_s` and
+    :meth:`contact_cw_of_dropper` reuse them for the same location object,
+    so each step must call :meth:`contact_response` first (the call order of
+    :class:`plant.solver.CatenarySolver`). The last two raise otherwise.
     """
 
     name = "modal"
 
-    def __init__(self, cat: Catenary, nm, fmax: float = 80.0):
+    def __init__(self, cat: Catenary, nm: Newmark, fmax: float = 80.0):
         self.mesh = cat.mesh
         self.nm = nm
         data = cached_modal_data(cat, fmax)
@@ -199,10 +218,17 @@ class ModalSolver(CatenarySolver):
         self.q = np.zeros(self.n)
         self.qd = np.zeros(self.n)
         self.qdd = np.zeros(self.n)
+        self._loc = None  # location of the last contact_response (see Notes)
 
     @property
     def u(self):
+        """Modal coordinates (the solver's unknowns)."""
         return self.q
+
+    def _same_step(self, loc, what: str) -> None:
+        if loc is not self._loc:
+            raise RuntimeError(f"ModalSolver.{what} needs contact_response(loc) for the same "
+                               "location first (call order of plant.solver.CatenarySolver)")
 
     def _phic(self, loc):
         return loc[2] @ self.phi_cw[self.cw_pos[loc[1]]]
@@ -218,28 +244,34 @@ class ModalSolver(CatenarySolver):
         return cw, s
 
     def predictor(self):
+        """Newmark predictor per mode with no load."""
         rm, rc = self.nm.rhs(self.q, self.qd, self.qdd)
         return (rm + self.cdamp * rc) / self.keff
 
     def contact_response(self, loc):
+        """Modal response to a unit contact force; keeps the mode shapes at ``loc``."""
         self._loc, phic = loc, self._phic(loc)
         resp = phic / self.keff
         self._phic_cur, self._s_resp = phic, self.s_phi @ resp
         return resp
 
     def cw_at(self, q, loc):
-        phic = self._phic_cur if loc is getattr(self, "_loc", None) else self._phic(loc)
+        """CW displacement at ``loc`` (modal part only: the caller adds residuals)."""
+        phic = self._phic_cur if loc is self._loc else self._phic(loc)
         return float(phic @ q)
 
     def contact_self(self, loc, resp_c):
+        """CW displacement at ``loc`` per unit contact force, static residual included."""
         w = loc[2]
         return self.cw_at(resp_c, loc) + float(w @ self.blocks[loc[0]] @ w)
 
     def contact_s(self, loc, resp_c):
         """Dropper s per unit contact force (called after contact_response(loc))."""
+        self._same_step(loc, "contact_s")
         return self._s_resp + loc[2] @ self.res_s_contact_t[self.cw_pos[loc[1]]]
 
     def dropper_s(self, q):
+        """Dropper elongations of the modal coordinates ``q``."""
         return self.s_phi @ q
 
     def dropper_block(self):
@@ -248,14 +280,18 @@ class ModalSolver(CatenarySolver):
 
     def contact_cw_of_dropper(self, loc):
         """CW displacement at the contact per unit dropper correction; the modal
-        part is -s per unit contact force (reciprocity)."""
+        part is -s per unit contact force (reciprocity; after contact_response(loc))."""
+        self._same_step(loc, "contact_cw_of_dropper")
         return -self._s_resp + loc[2] @ self.res_cw_drop[self.cw_pos[loc[1]]]
 
     def commit(self, q_new):
+        """Accept ``q_new``; Newmark update per mode."""
         self.qd, self.qdd = self.nm.advance(q_new, self.q, self.qd, self.qdd)
         self.q = q_new
 
     def support_uplift(self, loc, lam, tau, active):
+        """CW uplift at the supports: modes plus the static residual of the step's
+        contact force and dropper corrections."""
         up = self.phi_sup @ self.q + lam * (loc[2] @ self.res_sup_contact_t[self.cw_pos[loc[1]]])
         if active.size:
             up += self.res_sup_drop[:, active] @ tau
@@ -266,8 +302,7 @@ class ModalSolver(CatenarySolver):
 
         ``out`` holds the preallocated force, states, acc, uplift and slack arrays.
         """
-        from ._modal_kernel import modal_loop
-        from .coupled import GAMMA
+        from ._modal_kernel import modal_loop  # numba import deferred to the first run
 
         nm = self.nm
         e, idx, w = self.mesh.cw_elements(xs)

@@ -9,7 +9,8 @@ import scipy.sparse as sp
 
 from plant import Catenary, Wire
 from plant.catenary import GRAVITY, _beam_element
-from plant.coupled import FESolver, Newmark
+from plant.fe import FESolver
+from plant.newmark import Newmark
 
 
 def wire_eigs(length, n_el, wire, lumped=False):

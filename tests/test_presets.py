@@ -5,8 +5,11 @@ import pytest
 
 from plant import Catenary, Pantograph, preset_names
 from plant.catenary import PRESETS
-from plant.coupled import FESolver, Newmark, _locate, _slackens, default_x_start, run
+from plant.coupled import _slackens, default_x_start, run
 from plant.drive import simulate
+from plant.fe import FESolver
+from plant.newmark import Newmark
+from plant.solver import locate
 
 CATENARIES = sorted(PRESETS)
 PANTOGRAPHS = preset_names()
@@ -56,7 +59,7 @@ def test_default_start_is_between_droppers_with_no_slack_and_run_in(cat_name):
     # the FE oracle's own static state there has every dropper taut, so a
     # model="fe" run starts too (checked without running it)
     fe = FESolver(cat, Newmark(1e-3))
-    _, s = fe.set_static_load(_locate(cat.mesh, x0), pan.static_force)
+    _, s = fe.set_static_load(locate(cat.mesh, x0), pan.static_force)
     assert not _slackens(cat, s)
 
 

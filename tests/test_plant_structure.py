@@ -1,0 +1,132 @@
+"""Structure of the plant package: no import cycle, and the solver interface
+names exactly what the coupled time loop calls."""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import plant
+from plant.coupled import _time_loop
+from plant.fe import FESolver
+from plant.modal import ModalSolver
+from plant.solver import CatenarySolver
+
+PLANT = Path(plant.__file__).parent
+MODULES = sorted(p.stem for p in PLANT.glob("*.py"))
+
+
+def _imports(path: Path) -> set[str]:
+    """Plant modules imported anywhere in ``path`` (top level or inside functions)."""
+    pkg = "plant"
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            targets = [a.name.split(".") for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = (f"{pkg}.{node.module}" if node.module else pkg) if node.level \
+                else (node.module or "")
+            # "from <base> import x": x is a module if plant/x.py exists, else a name of base
+            targets = [(f"{base}.{a.name}" if base == pkg else base).split(".")
+                       for a in node.names]
+        else:
+            continue
+        for parts in targets:
+            if parts[0] == pkg:
+                out.add(parts[1] if len(parts) > 1 and parts[1] in MODULES else "__init__")
+    out.discard(path.stem)
+    return out
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """A cycle of ``graph`` (as a list of nodes) or None (depth-first search)."""
+    state, stack = {}, []
+
+    def visit(n):
+        state[n] = "open"
+        stack.append(n)
+        for m in sorted(graph.get(n, ())):
+            if state.get(m) == "open":
+                return stack[stack.index(m):] + [m]
+            if m not in state and (found := visit(m)):
+                return found
+        state[n] = "done"
+        stack.pop()
+        return None
+
+    for n in sorted(graph):
+        if n not in state and (found := visit(n)):
+            return found
+    return None
+
+
+def test_cycle_finder_finds_cycles():
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert _cycle({"a": {"b"}, "b": set(), "c": {"a", "b"}}) is None
+
+
+def test_plant_import_graph_is_acyclic():
+    graph = {m: _imports(PLANT / f"{m}.py") for m in MODULES}
+    # the package's __init__ is a node too: "from plant import X" is an edge to it
+    assert graph["coupled"] >= {"fe", "modal", "newmark", "solver"}  # the parser sees imports
+    cycle = _cycle(graph)
+    assert cycle is None, f"import cycle in plant/: {' -> '.join(cycle)}"
+    # the layering the split is for: solvers never import the run driver
+    for solver in ("newmark", "solver", "fe", "modal", "_modal_kernel"):
+        assert "coupled" not in graph[solver], f"plant/{solver}.py imports plant/coupled.py"
+
+
+def test_plant_never_imports_other_layers():
+    for m in MODULES:
+        tree = ast.parse((PLANT / f"{m}.py").read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and not node.level and node.module:
+                assert node.module.split(".")[0] not in ("estimators", "studies"), \
+                    f"plant/{m}.py imports {node.module} (data flows plant -> estimators, studies)"
+
+
+@pytest.mark.slow  # ~1 s per module; the graph test above is the fast check
+@pytest.mark.parametrize("module", [m for m in MODULES if m != "__init__"])
+def test_each_module_imports_alone_in_a_fresh_interpreter(module):
+    res = subprocess.run([sys.executable, "-c", f"import plant.{module}"],
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr.strip().splitlines()[-1]
+
+
+def _calls_on(func_source: str, var: str) -> set[str]:
+    return {n.attr for n in ast.walk(ast.parse(func_source))
+            if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name)
+            and n.value.id == var}
+
+
+def test_solver_interface_names_what_the_time_loop_calls():
+    import inspect
+    import textwrap
+
+    called = _calls_on(textwrap.dedent(inspect.getsource(_time_loop)), "cat")
+    declared = set(CatenarySolver.__abstractmethods__) | {"combine", "mesh", "fb_drop"}
+    assert called <= declared, f"the loop calls undeclared {sorted(called - declared)}"
+    # and the interface lists nothing the loop and the run driver do not use
+    run_src = (PLANT / "coupled.py").read_text()
+    used = _calls_on(run_src, "cat")
+    assert set(CatenarySolver.__abstractmethods__) <= used
+    for cls in (FESolver, ModalSolver):
+        assert issubclass(cls, CatenarySolver) and not cls.__abstractmethods__
+
+
+def test_modal_solver_refuses_calls_out_of_order():
+    from plant import Catenary
+    from plant.newmark import Newmark
+    from plant.solver import locate
+
+    cat = Catenary.preset("en50318-2002")
+    sol = ModalSolver(cat, Newmark(1e-3))
+    loc, other = locate(cat.mesh, 100.0), locate(cat.mesh, 101.0)
+    resp = sol.contact_response(loc)
+    sol.contact_s(loc, resp)  # the documented order works
+    with pytest.raises(RuntimeError, match="contact_response"):
+        sol.contact_s(other, resp)
+    with pytest.raises(RuntimeError, match="contact_response"):
+        sol.contact_cw_of_dropper(other)
