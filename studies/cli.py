@@ -36,7 +36,7 @@ def _cmd_estimators_list(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from .validation import format_table, run_case, write_json
+    from plant.validation import format_table, run_case, write_json
 
     cases = [run_case(speed, model=args.model, dt=args.dt) for speed in args.speed]
     print(format_table(cases))

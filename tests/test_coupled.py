@@ -10,7 +10,7 @@ from plant.coupled import run
 from plant.drive import measure
 from plant.record import RunRecord
 from plant.statistics import statistics
-from studies.validation import QUANTITIES, Case, case_values
+from plant.validation import QUANTITIES, Case, case_values
 
 CAT = Catenary.preset("en50318-2002")
 PAN = Pantograph.preset("en50318-2mass")

@@ -6,7 +6,7 @@ import pytest
 from plant import Catenary, Pantograph
 from plant.coupled import run
 from plant.statistics import statistics
-from studies.validation import Case, case_values
+from plant.validation import Case, case_values
 
 pytestmark = pytest.mark.slow
 

@@ -1,9 +1,14 @@
 """EN 50318:2002 reference-case validation of the coupled simulation.
 
-The reference case (DESIGN §5): catenary preset ``en50318-2002``, the 2-mass
-reference pantograph ``en50318-2mass``, 250 and 300 km/h; statistics of the
-contact force low-passed at 20 Hz over the two central spans, uplift at the
-supports inside them, loss of contact.
+The reference case of EN 50318:2002 (validation of pantograph-catenary
+simulation): catenary preset ``en50318-2002`` (its ``sources`` name where
+each parameter comes from), the 2-mass reference pantograph
+``en50318-2mass``, 250 and 300 km/h; EN 50317 statistics of the contact
+force low-passed at 20 Hz over the two central spans
+(:func:`plant.statistics.statistics`), the largest uplift at the supports
+inside them, loss of contact. Each quantity must fall in the standard's
+acceptance band (:data:`BANDS`). It sits in the plant, beside the model it
+validates; ``pantobench validate en50318`` prints it.
 """
 
 from __future__ import annotations
@@ -12,11 +17,11 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from plant import Catenary, Pantograph
-from plant._io import atomic_write
-from plant.coupled import run
-
-from plant.statistics import statistics
+from ._io import atomic_write
+from .catenary import Catenary
+from .coupled import run
+from .pantograph import Pantograph
+from .statistics import statistics
 
 #: quantity -> (unit, label); order of the printed table.
 QUANTITIES: dict[str, tuple[str, str]] = {
@@ -30,7 +35,7 @@ QUANTITIES: dict[str, tuple[str, str]] = {
     "loss_of_contact_pct": ("%", "loss of contact"),
 }
 
-#: EN 50318:2002 acceptance bands (DESIGN §5), per speed.
+#: EN 50318:2002 acceptance bands of the reference case, per speed (km/h).
 BANDS: dict[int, dict[str, tuple[float, float]]] = {
     250: {"mean_N": (110, 120), "std_N": (26, 31), "stat_max_N": (190, 210),
           "stat_min_N": (20, 40), "max_N": (175, 210), "min_N": (50, 75),
@@ -43,7 +48,17 @@ BANDS: dict[int, dict[str, tuple[float, float]]] = {
 
 @dataclass(frozen=True)
 class Case:
-    """One validated speed: the 8 quantities and their verdicts."""
+    """One validated speed: the 8 quantities and their verdicts.
+
+    Attributes
+    ----------
+    speed_kmh : float
+        Train speed (km/h).
+    model : str
+        Catenary solver, ``"modal"`` or ``"fe"``.
+    values : dict
+        Quantity name (a key of :data:`QUANTITIES`) -> value.
+    """
 
     speed_kmh: float
     model: str
@@ -51,10 +66,13 @@ class Case:
 
     @property
     def bands(self) -> dict | None:
+        """Acceptance bands at this speed, or None if the standard has none for it."""
         return BANDS.get(int(round(self.speed_kmh))) if float(self.speed_kmh).is_integer() \
             else None
 
     def verdicts(self) -> dict[str, str]:
+        """Quantity -> ``"pass"``, ``"FAIL"`` or ``"n/a"`` (no band at this speed);
+        band edges are inclusive, with 1e-9 for round-off."""
         bands = self.bands
         out = {}
         for q in QUANTITIES:
@@ -67,9 +85,11 @@ class Case:
 
     @property
     def passed(self) -> bool:
+        """No quantity outside its band."""
         return all(v != "FAIL" for v in self.verdicts().values())
 
     def as_json(self) -> dict:
+        """Speed, model and the values, for :func:`write_json`."""
         return {"speed_kmh": self.speed_kmh, "model": self.model, **self.values}
 
 
@@ -85,13 +105,31 @@ def case_values(record) -> dict:
 
 
 def run_case(speed_kmh: float, model: str = "modal", dt: float = 1.0e-3, **kw) -> Case:
-    """Simulate the EN 50318:2002 reference case at one speed."""
+    """Simulate the EN 50318:2002 reference case at one speed.
+
+    Parameters
+    ----------
+    speed_kmh : float
+        Train speed (km/h).
+    model : {"modal", "fe"}
+        Catenary solver.
+    dt : float
+        Time step (s).
+    **kw
+        Passed to :func:`plant.coupled.run` (e.g. ``x_start``), except
+        ``catenary_overrides``: fields replaced in the catenary preset.
+
+    Returns
+    -------
+    Case
+    """
     rec = run(Catenary.preset("en50318-2002", **kw.pop("catenary_overrides", {})),
               Pantograph.preset("en50318-2mass"), speed_kmh, model=model, dt=dt, **kw)
     return Case(speed_kmh=float(speed_kmh), model=model, values=case_values(rec))
 
 
 def format_table(cases: list[Case]) -> str:
+    """The printed table of ``pantobench validate en50318``: value, band, verdict."""
     lines = []
     for c in cases:
         lines.append(f"EN 50318:2002 reference case, {c.speed_kmh:g} km/h, {c.model} model")
