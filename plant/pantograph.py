@@ -10,10 +10,11 @@ equilibrium of the chain under its static uplift force. The contact force
 static uplift ``F0``). It acts **downwards** on the top mass and upwards on
 the wire. The static uplift ``F0`` acts upwards on the bottom mass.
 
-DESIGN §2 writes the seed equations with ``+P`` on ``m3``, i.e. with the force
-on the head counted positive upwards; that force is ``-P`` here. Hence
-``A`` and ``C`` equal the equations of motion of DESIGN §2 exactly and
-``B``/``D`` carry ``-1/m_top`` on the top-mass rows.
+The seed method writes its equations of motion with ``+P`` on ``m3``, i.e.
+with the force on the head counted positive upwards; that force is ``-P``
+here. Hence ``A`` and ``C`` equal the seed method's equations of motion
+exactly (written out by hand in ``tests/test_pantograph.py``,
+``seed_equations``) and ``B``/``D`` carry ``-1/m_top`` on the top-mass rows.
 
 The published matrices of the seed method have defects (A(5,6) printed as
 c3/m3 instead of c3/m2, a five-entry force vector, no feedthrough); the
@@ -35,7 +36,7 @@ _PRESETS: dict[str, tuple[tuple, tuple, tuple, float, str]] = {
         (7000.0, 15500.0, 160.0),
         (45.0, 0.1, 100.0),
         120.0,
-        "seed method's table exactly as published (DESIGN §2); F0 = 120 N is "
+        "seed method's table exactly as published; F0 = 120 N is "
         "our choice (EN 50318 reference uplift), the method does not print one",
     ),
     "benchmark-3mass": (

@@ -8,15 +8,16 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 
 from plant import Catenary, Wire
-from plant.catenary import GRAVITY, _beam_element
+from plant.beam import beam_element
 from plant.fe import FESolver
 from plant.newmark import Newmark
+from plant.statics import GRAVITY
 
 
 def wire_eigs(length, n_el, wire, lumped=False):
     """Natural frequencies (Hz) of one pinned-pinned tensioned beam."""
     h = np.full(n_el, length / n_el)
-    ke, me = _beam_element(h, wire.bending_stiffness, wire.tension, wire.mass_per_length,
+    ke, me = beam_element(h, wire.bending_stiffness, wire.tension, wire.mass_per_length,
                            lumped=lumped)
     n = 2 * (n_el + 1)
     k, m = np.zeros((n, n)), np.zeros((n, n))

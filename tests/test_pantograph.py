@@ -8,7 +8,8 @@ from plant import Pantograph
 
 
 def seed_equations(m, k, c):
-    """DESIGN §2 equations of motion written out by hand (force on m3 counted upwards)."""
+    """The seed method's equations of motion written out by hand (force on m3 counted
+    upwards), as plant/pantograph.py's module docstring describes them."""
     (m1, m2, m3), (k1, k2, k3), (c1, c2, c3) = m, k, c
     a = np.zeros((6, 6))
     a[0:3, 3:6] = np.eye(3)
