@@ -1,10 +1,22 @@
-"""Contact-force estimators behind one contract (see :mod:`estimators.base`)."""
+"""Contact-force estimators behind one contract (see :mod:`estimators.base`).
+
+``estimators.check_estimator`` is the conformance suite's entry point
+(:mod:`estimators.checks`); it is imported on first use, so importing the
+estimators does not load the suite.
+"""
 
 from .base import Estimate, ForceEstimator, NotFittedError, TrainingData
-from .checks import check_estimator
 from .registry import get, names, register, source
 
 __all__ = [
     "Estimate", "ForceEstimator", "NotFittedError", "TrainingData",
     "check_estimator", "get", "names", "register", "source",
 ]
+
+
+def __getattr__(name: str):
+    if name == "check_estimator":
+        from .checks import check_estimator
+
+        return check_estimator
+    raise AttributeError(f"module 'estimators' has no attribute {name!r}")

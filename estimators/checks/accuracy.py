@@ -1,0 +1,45 @@
+"""Accuracy checks: in-distribution and out-of-distribution dynamic NRMSE.
+
+Both score with :func:`estimators.scoring.dynamic_nrmse` (20 Hz zero-phase
+low-pass, then a window); the trivial ``P̂ = F0`` scores 1.0.
+
+* ``nominal_accuracy``: fitted without a sensor on each preset, scored on
+  that preset's in-distribution record (the tuning generator with the
+  scoring seed) after a 2 s run-in.
+* ``ood_accuracy``: fitted with the default sensor on each preset, scored on
+  the catenary-like record (:func:`~estimators.checks.records.catenary_like_record`:
+  span harmonics, dropper impacts, default sensor, switched on mid-run)
+  driven by the nominal pantograph and by its all-+10 % corner. Above the
+  head-suspension resonance the force is about the head mass times its
+  acceleration, so the +10 % truth has a floor of about 0.1 no estimator can
+  go below.
+"""
+
+from __future__ import annotations
+
+from ._harness import Harness
+
+
+def check_nominal_accuracy(h: Harness) -> None:
+    """Dynamic NRMSE on the in-distribution scoring records below the thresholds."""
+    failures = []
+    for model in h.accuracy_models:
+        score = h.nominal_score(model)
+        thr = h.threshold(model.name)
+        if not score < thr:
+            failures.append(f"dynamic NRMSE {score:.4f} on {model.name!r} >= {thr}")
+    assert not failures, "; ".join(failures)
+
+
+def check_ood_accuracy(h: Harness) -> None:
+    """Dynamic NRMSE on the catenary-like mid-run records (nominal and +10 % truth),
+    fitted with the default sensor, below the thresholds."""
+    failures = []
+    for model in h.accuracy_models:
+        for perturbed in (False, True):
+            name = f"ood:{model.name}{'+10%' if perturbed else ''}"
+            score = h.ood_score(model, perturbed)
+            thr = h.threshold(name)
+            if not score < thr:
+                failures.append(f"dynamic NRMSE {score:.4f} on {name!r} >= {thr}")
+    assert not failures, "; ".join(failures)
