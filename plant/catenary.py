@@ -46,6 +46,7 @@ from functools import cached_property
 import numpy as np
 
 from . import _validate as check
+from ._validate import InputError
 from .mesh import Mesh
 from .statics import GRAVITY, StaticState
 
@@ -124,7 +125,7 @@ class Catenary:
 
     def __post_init__(self):
         if int(self.n_spans) != self.n_spans or self.n_spans < 3:
-            raise ValueError(f"n_spans must be an integer >= 3, got {self.n_spans!r}")
+            raise InputError(f"n_spans must be an integer >= 3, got {self.n_spans!r}")
         check.positive("span", self.span)
         check.positive("encumbrance", self.encumbrance)
         for wname in ("contact_wire", "messenger"):
@@ -134,13 +135,13 @@ class Catenary:
             check.non_negative(f"{wname}.bending_stiffness", w.bending_stiffness)
         d = check.finite("droppers", self.droppers)
         if d.ndim != 1 or d.size == 0:
-            raise ValueError(f"droppers must list at least one position, got {self.droppers!r}")
+            raise InputError(f"droppers must list at least one position, got {self.droppers!r}")
         bad = (d <= 0) | (d >= self.span)
         if bad.any():
-            raise ValueError(f"dropper position {d[bad][0]!r} m lies outside its span "
+            raise InputError(f"dropper position {d[bad][0]!r} m lies outside its span "
                              f"(0, {self.span!r}) m")
         if np.any(np.diff(np.sort(d)) <= 0):
-            raise ValueError(f"dropper positions must be distinct, got {self.droppers!r}")
+            raise InputError(f"dropper positions must be distinct, got {self.droppers!r}")
         check.positive("dropper_stiffness", self.dropper_stiffness)
         for name in ("clamp_mass_cw", "clamp_mass_mw", "steady_arm_mass",
                      "steady_arm_stiffness", "rayleigh_alpha", "rayleigh_beta"):
@@ -149,7 +150,7 @@ class Catenary:
         check.positive("contact_stiffness", self.contact_stiffness)
         check.positive("element_length", self.element_length)
         if self.element_length > min(np.diff(np.concatenate([[0.0], np.sort(d), [self.span]]))):
-            raise ValueError(f"element_length {self.element_length!r} m is longer than the "
+            raise InputError(f"element_length {self.element_length!r} m is longer than the "
                              "shortest dropper interval")
         object.__setattr__(self, "droppers", tuple(float(v) for v in np.sort(d)))
 
@@ -192,7 +193,7 @@ class Catenary:
         v = float(check.positive("speed", speed_kmh)) / 3.6
         c = self.wave_speed
         if v >= c:
-            raise ValueError(f"speed {speed_kmh!r} km/h is at or above the contact-wire wave "
+            raise InputError(f"speed {speed_kmh!r} km/h is at or above the contact-wire wave "
                              f"speed {c * 3.6:.1f} km/h")
         if v > 0.7 * c:
             warnings.warn(f"speed {speed_kmh!r} km/h exceeds 0.7 of the contact-wire wave speed "

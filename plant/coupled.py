@@ -27,6 +27,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from . import _validate as check
+from ._validate import InputError
 from .catenary import Catenary
 from .fe import FESolver
 from .modal import ModalSolver
@@ -157,10 +158,10 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
     v = catenary.check_speed(speed_kmh)
     dt = float(check.positive("dt", dt))
     if dt > MAX_DT:
-        raise ValueError(f"dt {dt!r} s is too large for the integrator (max {MAX_DT} s)")
+        raise InputError(f"dt {dt!r} s is too large for the integrator (max {MAX_DT} s)")
     h_min = float(np.min(np.diff(catenary.mesh.x)))
     if v * dt > h_min:
-        raise ValueError(f"dt {dt!r} s lets the contact point cross more than one element "
+        raise InputError(f"dt {dt!r} s lets the contact point cross more than one element "
                          f"({v * dt:.3g} m > {h_min:.3g} m) per step")
     span, length = catenary.span, catenary.length
     mid = catenary.n_spans // 2
@@ -168,21 +169,21 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
         window = ((mid - 1) * span, (mid + 1) * span)
     window = tuple(float(w) for w in check.finite("window", window).ravel())
     if len(window) != 2 or not 0 < window[0] < window[1] < length:
-        raise ValueError(f"window must be (start, stop) inside (0, {length!r}) m, got {window!r}")
+        raise InputError(f"window must be (start, stop) inside (0, {length!r}) m, got {window!r}")
     x0 = None if x_start is None else float(check.finite("x_start", x_start))
     x1 = (min(window[1] + span, length - span / 2) if x_end is None
           else float(check.finite("x_end", x_end)))
     if x0 is not None:
         if not (0 < x0 < x1 < length):
-            raise ValueError(f"run from x_start {x0!r} m to x_end {x1!r} m must lie inside "
+            raise InputError(f"run from x_start {x0!r} m to x_end {x1!r} m must lie inside "
                              f"(0, {length!r}) m")
         if x0 > window[0]:
-            raise ValueError(f"the run ({x0:g}-{x1:g} m) must cover the report window "
+            raise InputError(f"the run ({x0:g}-{x1:g} m) must cover the report window "
                              f"({window[0]:g}-{window[1]:g} m) and start before it")
     if not x1 < length:
-        raise ValueError(f"x_end {x1!r} m must lie inside (0, {length!r}) m")
+        raise InputError(f"x_end {x1!r} m must lie inside (0, {length!r}) m")
     if x1 < window[1]:
-        raise ValueError(f"x_end {x1!r} m must not end the run before the end of the report "
+        raise InputError(f"x_end {x1!r} m must not end the run before the end of the report "
                          f"window ({window[0]:g}-{window[1]:g} m)")
     modal_fmax = float(check.positive("modal_fmax", modal_fmax))
     nm = Newmark(dt)
@@ -201,7 +202,7 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
         loc = locate(mesh, x0)
         w_static, s_static = cat.set_static_load(loc, f0)
         if _slackens(catenary, s_static):
-            raise ValueError(f"x_start {x0!r} m: the static uplift there slackens a dropper; "
+            raise InputError(f"x_start {x0!r} m: the static uplift there slackens a dropper; "
                              "start the run between droppers")
     head0 = _static_height(mesh, static, np.array([x0]))[0] + w_static + f0 / k_c
 
@@ -313,7 +314,7 @@ def _default_start(cat, catenary: Catenary, window, f0):
         w_static, s_static = cat.set_static_load(loc, f0)
         if not _slackens(catenary, s_static):
             return float(x), loc, w_static
-    raise ValueError(f"no dropper bay before the report window start {window[0]:g} m where "
+    raise InputError(f"no dropper bay before the report window start {window[0]:g} m where "
                      f"the static uplift under F0 = {f0:g} N slackens no dropper; give x_start")
 
 

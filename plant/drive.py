@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate as check
+from ._validate import InputError
 from .catenary import Catenary
 from .coupled import run
 from .pantograph import Pantograph
@@ -78,7 +79,7 @@ def window_start_s(record: RunRecord) -> float:
     """
     inside = np.flatnonzero(record.in_window)
     if inside.size == 0:
-        raise ValueError(f"record has no sample in its report window {record.window!r}")
+        raise InputError(f"record has no sample in its report window {record.window!r}")
     return float(record.t[inside[0]] - record.t[0])
 
 
@@ -87,16 +88,16 @@ def _scalar(name: str, value, unit: str) -> float:
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number in {unit}, got {value!r}") from None
+        raise InputError(f"{name} must be a number in {unit}, got {value!r}") from None
     if arr.ndim != 0:
-        raise ValueError(f"{name} must be a scalar in {unit}, got {value!r}")
+        raise InputError(f"{name} must be a scalar in {unit}, got {value!r}")
     return float(check.finite(name, arr))
 
 
 def _start_index(record: RunRecord, start, start_position) -> int:
     """Truth index of the first kept sample for ``start`` (s) or ``start_position`` (m)."""
     if start is not None and start_position is not None:
-        raise ValueError(f"give start or start_position, not both (got start={start!r}, "
+        raise InputError(f"give start or start_position, not both (got start={start!r}, "
                          f"start_position={start_position!r})")
     if start is None and start_position is None:
         return 0
@@ -104,21 +105,21 @@ def _start_index(record: RunRecord, start, start_position) -> int:
         s = _scalar("start", start, "seconds")
         duration = float(record.t[-1] - record.t[0])
         if not 0.0 <= s <= duration:
-            raise ValueError(f"start {s!r} s lies outside the run (0 to {duration:g} s)")
+            raise InputError(f"start {s!r} s lies outside the run (0 to {duration:g} s)")
         # first truth instant at or after start; 1e-6 of a step absorbs round-off in t
         i0 = int(np.searchsorted(record.t - record.t[0], s - 1e-6 * record.dt))
     else:
         s = _scalar("start_position", start_position, "metres")
         x0, x1 = float(record.x[0]), float(record.x[-1])
         if not x0 <= s <= x1:
-            raise ValueError(f"start_position {s!r} m lies outside the run "
+            raise InputError(f"start_position {s!r} m lies outside the run "
                              f"({x0:g} to {x1:g} m)")
         step = float(record.x[1] - record.x[0]) if record.x.size > 1 else 0.0
         i0 = int(np.searchsorted(record.x, s - 1e-6 * step))
     inside = np.flatnonzero(record.in_window)
     if inside.size and i0 >= inside[0]:
         what = f"start {s!r} s" if start is not None else f"start_position {s!r} m"
-        raise ValueError(f"{what} is at or after the beginning of the report window "
+        raise InputError(f"{what} is at or after the beginning of the report window "
                          f"({window_start_s(record):g} s, {record.window[0]:g} m): the window "
                          "must follow the start")
     return min(i0, record.t.size - 1)
@@ -172,7 +173,7 @@ def measure(record: RunRecord, pantograph: Pantograph, sensor: Accelerometer, rn
         states, acc = pantograph.replay(record.dt, record.contact_force)
     else:
         if record.pantograph != pantograph.name:
-            raise ValueError(f"coupled mode needs a record of pantograph {pantograph.name!r}, "
+            raise InputError(f"coupled mode needs a record of pantograph {pantograph.name!r}, "
                              f"got one of {record.pantograph!r}")
         states, acc = record.panto_states, record.acc
     rec = sensor.measure(record.t, acc, rng, start_index=i0)

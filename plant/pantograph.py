@@ -28,6 +28,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import _validate as check
+from ._validate import InputError
 
 # name -> (masses, stiffness, damping, static uplift F0, note); bottom (frame) first.
 _PRESETS: dict[str, tuple[tuple, tuple, tuple, float, str]] = {
@@ -95,14 +96,14 @@ class Pantograph:
         c = check.non_negative("damping", self.damping)
         check.finite("static_force", self.static_force)
         if m.ndim != 1 or m.size < 2:
-            raise ValueError(f"masses must list at least 2 masses, got {self.masses!r}")
+            raise InputError(f"masses must list at least 2 masses, got {self.masses!r}")
         if k.shape != m.shape or c.shape != m.shape:
-            raise ValueError(
+            raise InputError(
                 f"stiffness and damping must have {m.size} entries like masses, "
                 f"got {k.size} and {c.size}"
             )
         if k[1:].min() <= 0:
-            raise ValueError(f"inner stiffness must be > 0, got {tuple(k)!r}")
+            raise InputError(f"inner stiffness must be > 0, got {tuple(k)!r}")
         object.__setattr__(self, "masses", tuple(float(v) for v in m))
         object.__setattr__(self, "stiffness", tuple(float(v) for v in k))
         object.__setattr__(self, "damping", tuple(float(v) for v in c))
@@ -191,7 +192,7 @@ class Pantograph:
         b_p, b_f = self.force_vectors()
         kmat = self.stiffness_matrix()
         if self.stiffness[0] == 0 and abs(p - self.static_force) > 0:
-            raise ValueError("no static equilibrium: stiffness[0] is 0 and forces do not balance")
+            raise InputError("no static equilibrium: stiffness[0] is 0 and forces do not balance")
         f = b_f * self.static_force + b_p * p
         if self.stiffness[0] == 0:
             return np.linalg.lstsq(kmat, f, rcond=None)[0]
@@ -219,13 +220,13 @@ class Pantograph:
         """
         u = float(check.non_negative("u", u))
         if u >= 1:
-            raise ValueError(f"u must be < 1 so parameters stay positive, got {u!r}")
+            raise InputError(f"u must be < 1 so parameters stay positive, got {u!r}")
         n = self.n
         if corner:
             xi = np.ones(3 * n)
         else:
             if rng is None:
-                raise ValueError("rng is required unless corner=True")
+                raise InputError("rng is required unless corner=True")
             xi = np.random.default_rng(rng).uniform(-1.0, 1.0, size=3 * n)
         s = 1.0 + u * xi
         return replace(
@@ -264,7 +265,7 @@ class Pantograph:
         dt = float(check.positive("dt", dt))
         p = check.finite("force", force)
         if p.ndim != 1:
-            raise ValueError(f"force must be one-dimensional, got shape {p.shape}")
+            raise InputError(f"force must be one-dimensional, got shape {p.shape}")
         p = p - self.static_force
         a, b, c, d = self.matrices()
         ns = a.shape[0]

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_write
+from ._validate import InputError
 
 
 @dataclass(frozen=True)
@@ -92,7 +93,7 @@ class RunRecord:
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix not in (".npz", ".csv"):
-            raise ValueError(f"output file must end in .npz or .csv, got {str(path)!r}")
+            raise InputError(f"output file must end in .npz or .csv, got {str(path)!r}")
         if suffix == ".npz":
             arrays = {k: v for k, v in asdict(self).items() if isinstance(v, np.ndarray)}
             return atomic_write(path, lambda fh: np.savez_compressed(

@@ -46,6 +46,7 @@ import numpy as np
 from scipy import signal
 
 from . import _validate as check
+from ._validate import InputError
 
 #: Default anti-alias cutoff as a fraction of the sample rate (half the Nyquist rate).
 AA_CUTOFF_FRACTION = 0.25
@@ -58,14 +59,14 @@ def _scalar_or_channels(name: str, value, validator) -> float | tuple[float, ...
     if arr.ndim == 0:
         return float(arr)
     if arr.ndim != 1 or arr.size == 0:
-        raise ValueError(f"{name} must be a scalar or one value per channel, got {value!r}")
+        raise InputError(f"{name} must be a scalar or one value per channel, got {value!r}")
     return tuple(float(v) for v in arr)
 
 
 def _per_channel(name: str, value, k: int) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 1 and arr.size != k:
-        raise ValueError(f"{name} has {arr.size} channel values but acc has {k} channels")
+        raise InputError(f"{name} has {arr.size} channel values but acc has {k} channels")
     return arr
 
 
@@ -118,7 +119,7 @@ class SensorRecord:
         """
         x = np.asarray(x)
         if x.ndim == 0 or x.shape[0] != self.truth_length:
-            raise ValueError(
+            raise InputError(
                 f"x must have {self.truth_length} truth samples, got shape {x.shape}"
             )
         return x[self.indices]
@@ -173,12 +174,12 @@ class Accelerometer:
         if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or not (
             0 <= order <= 12
         ):
-            raise ValueError(f"aa_order must be an integer in 0..12, got {order!r}")
+            raise InputError(f"aa_order must be an integer in 0..12, got {order!r}")
         object.__setattr__(self, "aa_order", int(order))
         if self.aa_cutoff_hz is not None:
             fc = float(check.positive("aa_cutoff_hz", self.aa_cutoff_hz))
             if fc >= rate / 2:
-                raise ValueError(
+                raise InputError(
                     f"aa_cutoff_hz must be below the Nyquist rate {rate / 2:g} Hz, got {fc!r}"
                 )
             object.__setattr__(self, "aa_cutoff_hz", fc)
@@ -188,12 +189,12 @@ class Accelerometer:
         object.__setattr__(self, "bias", _scalar_or_channels("bias", self.bias, check.finite))
         walk = check.non_negative("bias_walk", self.bias_walk)
         if walk.ndim != 0:
-            raise ValueError(f"bias_walk must be a scalar, got {self.bias_walk!r}")
+            raise InputError(f"bias_walk must be a scalar, got {self.bias_walk!r}")
         object.__setattr__(self, "bias_walk", float(walk))
         if self.quantisation is not None:
             q = check.positive("quantisation", self.quantisation)
             if q.ndim != 0:
-                raise ValueError(
+                raise InputError(
                     f"quantisation must be a scalar or None, got {self.quantisation!r}"
                 )
             object.__setattr__(self, "quantisation", float(q))
@@ -245,20 +246,20 @@ class Accelerometer:
 
     def _ratio(self, t: np.ndarray) -> tuple[int, float]:
         if t.ndim != 1 or t.size < 2:
-            raise ValueError(f"t must be 1-D with at least 2 samples, got shape {t.shape}")
+            raise InputError(f"t must be 1-D with at least 2 samples, got shape {t.shape}")
         step = (t[-1] - t[0]) / (t.size - 1)
         if not step > 0:
-            raise ValueError(f"t must be increasing, got t[0]={t[0]!r}, t[-1]={t[-1]!r}")
+            raise InputError(f"t must be increasing, got t[0]={t[0]!r}, t[-1]={t[-1]!r}")
         dev = np.abs(np.diff(t) - step).max()
         if dev > _RATE_RTOL * step:
-            raise ValueError(
+            raise InputError(
                 f"t must be uniformly sampled, step deviates by {dev:.3g} s from {step:.6g} s"
             )
         truth_rate = 1.0 / step
         ratio = truth_rate / self.rate_hz
         r = int(round(ratio))
         if r < 1 or abs(ratio - r) > _RATE_RTOL * ratio:
-            raise ValueError(
+            raise InputError(
                 f"truth rate {truth_rate:.6g} Hz must be an integer multiple of "
                 f"rate_hz {self.rate_hz:.6g} Hz"
             )
@@ -307,7 +308,7 @@ class Accelerometer:
             Sample instants, measured accelerations and the truth indices.
         """
         if rng is None:
-            raise ValueError("rng must be a seed, SeedSequence or Generator, got None")
+            raise InputError("rng must be a seed, SeedSequence or Generator, got None")
         t, acc = _check_record(t, acc)
         r, truth_rate = self._ratio(t)
         gen = np.random.default_rng(rng)
@@ -317,7 +318,7 @@ class Accelerometer:
 
         if (isinstance(start_index, bool) or not isinstance(start_index, (int, np.integer))
                 or not 0 <= start_index < t.size):
-            raise ValueError(f"start_index must be an integer in 0..{t.size - 1}, "
+            raise InputError(f"start_index must be an integer in 0..{t.size - 1}, "
                              f"got {start_index!r}")
         idx = np.arange(int(start_index), t.size, r)
         y = self._filter(acc, truth_rate)[idx]
@@ -353,7 +354,7 @@ class Accelerometer:
         t = check.finite("t", t)
         x = np.asarray(x)
         if x.ndim == 0 or x.shape[0] != t.size:
-            raise ValueError(f"x must have {t.size} samples like t, got shape {x.shape}")
+            raise InputError(f"x must have {t.size} samples like t, got shape {x.shape}")
         idx = self.sample_indices(t)
         return t[idx], x[idx]
 
@@ -363,6 +364,6 @@ def _check_record(t, acc) -> tuple[np.ndarray, np.ndarray]:
     t = check.finite("t", t)
     acc = check.finite("acc", acc)
     if acc.ndim not in (1, 2) or acc.shape[0] != t.size:
-        raise ValueError(f"acc must have shape ({t.size},) or ({t.size}, k) like t, "
+        raise InputError(f"acc must have shape ({t.size},) or ({t.size}, k) like t, "
                          f"got {acc.shape}")
     return t, acc

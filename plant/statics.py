@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from . import _validate as check
+from ._validate import InputError
 from .beam import beam_element
 
 #: Standard gravity (m/s²) used for wire and clamp weights.
@@ -90,7 +90,7 @@ def static_state(mesh) -> StaticState:
     steady = reac[: sn.size]
     tension = reac[sn.size:]
     if np.any(tension <= 0):
-        raise check.InputError(f"static dropper tension {tension.min():.3g} N <= 0: geometry "
+        raise InputError(f"static dropper tension {tension.min():.3g} N <= 0: geometry "
                                "cannot hang with every dropper taut")
     mw_w, _, _ = _wire_static(mesh, cat.messenger, dn,
                               -(tension + cat.clamp_mass_mw * g), sn, np.zeros(sn.size))

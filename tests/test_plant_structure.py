@@ -130,3 +130,33 @@ def test_modal_solver_refuses_calls_out_of_order():
         sol.contact_s(other, resp)
     with pytest.raises(RuntimeError, match="contact_response"):
         sol.contact_cw_of_dropper(other)
+
+
+def test_bad_plant_input_raises_input_error(tmp_path):
+    """The CLI turns InputError (a ValueError) into a one-line error and exit 2:
+    bad input anywhere in the plant must raise it, not a bare ValueError."""
+    import numpy as np
+
+    from plant import Accelerometer, Catenary, Pantograph
+    from plant._validate import InputError
+    from plant.coupled import run
+    from plant.drive import measure
+
+    cat, pan = Catenary.preset("en50318-2002"), Pantograph.preset("en50318-2mass")
+    rec = run(cat, pan, 250, x_start=120.0, x_end=200.0, window=(150.0, 190.0))
+    cases = [
+        lambda: cat.check_speed(450.0),  # above the wave speed
+        lambda: run(cat, pan, 250, x_start=64.5),  # slackens a dropper
+        lambda: run(cat, pan, 250, dt=5e-3),
+        lambda: measure(rec, pan, Accelerometer(), 0, start=5.0),
+        lambda: measure(rec, pan, Accelerometer(), 0, start="x"),
+        lambda: Catenary.preset("en50318-2002", droppers=(4.5, 61.0)),
+        lambda: Accelerometer(aa_order=20),
+        lambda: Accelerometer().measure(np.arange(3.0), np.zeros((3, 2)), None),
+        lambda: pan.replay(1e-3, np.zeros((3, 2))),
+        lambda: rec.save(tmp_path / "r.txt"),
+    ]
+    for case in cases:
+        with pytest.raises(InputError) as err:
+            case()
+        assert "\n" not in str(err.value)
