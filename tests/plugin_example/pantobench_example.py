@@ -57,6 +57,7 @@ class LeastSquaresInertia(ForceEstimator):
         "uses_prior": True,
         "needs_training": True,
         "stochastic": False,
+        "uses_sensor": True,  # it tunes on a record measured through the sensor
         "reference": "EN 50317 inertial correction, least-squares weights (plugin example)",
     }
 
@@ -68,7 +69,8 @@ class LeastSquaresInertia(ForceEstimator):
         if not (np.isfinite(self.ridge) and self.ridge >= 0):
             raise ValueError(f"ridge must be a finite number >= 0, got {self.ridge!r}")
         if training is None:
-            training = synthetic_training(model, dt, seed=self.training_seed)
+            # through the sensor it will read, so the weights see its lag and noise
+            training = synthetic_training(model, dt, seed=self.training_seed, sensor=sensor)
         x = training.acc - training.acc.mean(axis=0)
         y = training.force - training.force.mean()
         gram = x.T @ x
