@@ -152,6 +152,11 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
     kernel : {"compiled", "python"}
         Time loop of the modal model: the numba kernel (default) or the plain
         Python loop both solvers share (the FE oracle always uses it).
+
+    Returns
+    -------
+    RunRecord
+        Time series from the static state at ``x_start`` to ``x_end``.
     """
     check.choice("catenary model", model, ("modal", "fe"))
     check.choice("kernel", kernel, ("compiled", "python"))
@@ -164,9 +169,7 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
         raise InputError(f"dt {dt!r} s lets the contact point cross more than one element "
                          f"({v * dt:.3g} m > {h_min:.3g} m) per step")
     span, length = catenary.span, catenary.length
-    mid = catenary.n_spans // 2
-    if window is None:
-        window = ((mid - 1) * span, (mid + 1) * span)
+    window = _default_window(catenary) if window is None else window
     window = tuple(float(w) for w in check.finite("window", window).ravel())
     if len(window) != 2 or not 0 < window[0] < window[1] < length:
         raise InputError(f"window must be (start, stop) inside (0, {length!r}) m, got {window!r}")
@@ -268,13 +271,23 @@ def default_x_start(catenary: Catenary, pantograph: Pantograph,
     -------
     float
         The start position (m).
+
+    Notes
+    -----
+    Solved here with the stiffness matrix alone; :func:`run` applies the
+    same rule with its solver's static state, which is the same ``K⁻¹ f``
+    for both models (the modal model adds the static residual of the
+    truncated modes), so both pick this position.
     """
-    span = catenary.span
-    if window is None:
-        mid = catenary.n_spans // 2
-        window = ((mid - 1) * span, (mid + 1) * span)
+    window = _default_window(catenary) if window is None else window
     cat = _StaticOnly(catenary)
     return _default_start(cat, catenary, window, pantograph.static_force)[0]
+
+
+def _default_window(catenary: Catenary) -> tuple[float, float]:
+    """The two central spans (m)."""
+    mid = catenary.n_spans // 2
+    return ((mid - 1) * catenary.span, (mid + 1) * catenary.span)
 
 
 class _StaticOnly:
