@@ -1,4 +1,4 @@
-"""Scoring (DESIGN §4): statistics and errors on signals with known answers."""
+"""Scoring (docs/scoring.md): statistics and errors on signals with known answers."""
 
 from __future__ import annotations
 
