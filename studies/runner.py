@@ -1,0 +1,454 @@
+"""Running a study: plan the tasks, prepare what they share, execute, store, export.
+
+Execution backends (:class:`Backend`): ``serial`` (this process; tests and
+debugging), an embedded Dask ``LocalCluster`` (default: loopback, one process
+per worker, one thread each, no dashboard unless asked) or a running Dask
+scheduler at an address (connect timeout :data:`CONNECT_TIMEOUT_S`).
+
+Order of work (:func:`run_study`): everything that can be wrong with the
+input is checked before the output folder is touched; then the coupled runs
+(from :mod:`studies.runcache`, warming the mode cache) and the estimator fits
+(fanned out, one per distinct (estimator, dt, declared sensor)) are made once
+and shared with every worker in one scatter; the tasks that are not yet in
+the store run, each stored in its own transaction as it finishes; finally
+the report is exported from the store.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from plant._validate import InputError
+
+from . import config as _config
+from .store import Store, config_hash
+from .tasks import Context, Fitted, TaskSpec, run_task
+
+#: Seconds to wait for a Dask scheduler before giving up.
+CONNECT_TIMEOUT_S = 5.0
+
+
+@dataclass(frozen=True)
+class Backend:
+    """Where tasks run.
+
+    Attributes
+    ----------
+    kind : str
+        ``"serial"``, ``"local"`` (embedded LocalCluster) or ``"scheduler"``.
+    workers : int or None
+        Worker processes of the LocalCluster (default: the CPU count).
+    address : str or None
+        Scheduler address (``"scheduler"`` kind).
+    dashboard : bool
+        Serve the Dask dashboard (LocalCluster only).
+    """
+
+    kind: str = "serial"
+    workers: int | None = None
+    address: str | None = None
+    dashboard: bool = False
+
+    def __post_init__(self):
+        _config._choice("backend", self.kind, ("serial", "local", "scheduler"))
+        if self.workers is not None and (isinstance(self.workers, bool)
+                                         or not isinstance(self.workers, int)
+                                         or self.workers < 1):
+            raise InputError(f"--workers must be an integer >= 1, got {self.workers!r}")
+        if self.kind == "scheduler" and not self.address:
+            raise InputError("a scheduler backend needs an address (--scheduler ADDRESS)")
+
+
+# ------------------------------------------------------------------ executors
+class SerialExecutor:
+    """Runs everything in this process, in order."""
+
+    def share(self, obj):
+        """The object itself (nothing to ship)."""
+        return obj
+
+    def map(self, fn, items, shared):
+        """Yield ``(item, fn(item, shared))`` in order."""
+        for item in items:
+            yield item, fn(item, shared)
+
+    def check_shippable(self, classes) -> None:
+        """Nothing to check in-process."""
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+class DaskExecutor:
+    """Runs tasks on a Dask cluster (embedded LocalCluster or a scheduler)."""
+
+    def __init__(self, backend: Backend):
+        import logging
+
+        from distributed import Client, LocalCluster
+
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # inherited by worker processes
+        self.cluster = None
+        if backend.kind == "scheduler":
+            try:
+                self.client = Client(backend.address, timeout=CONNECT_TIMEOUT_S)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise InputError(f"cannot reach the Dask scheduler at {backend.address!r} "
+                                 f"within {CONNECT_TIMEOUT_S:g} s: "
+                                 f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                                 ) from None
+        else:
+            n = backend.workers or os.cpu_count() or 1
+            self.cluster = LocalCluster(
+                n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                dashboard_address=":8787" if backend.dashboard else None,
+                silence_logs=logging.ERROR)
+            self.client = Client(self.cluster)
+
+    def share(self, obj):
+        """Scatter ``obj`` once to every worker; tasks get the future."""
+        return self.client.scatter(obj, broadcast=True, hash=False)
+
+    def map(self, fn, items, shared):
+        """Yield ``(item, result)`` as tasks finish (any order)."""
+        from distributed import as_completed
+
+        futures = {self.client.submit(fn, item, shared, pure=False): item for item in items}
+        try:
+            for fut in as_completed(futures):
+                yield futures[fut], fut.result()
+        finally:
+            for fut in futures:
+                fut.cancel()
+
+    def check_shippable(self, classes) -> None:
+        """Refuse runtime-registered estimator classes the workers cannot load.
+
+        Classes from ``__main__`` travel by value (cloudpickle); classes of
+        other modules are pickled by value too (their module is registered
+        with ``cloudpickle.register_pickle_by_value``), then a probe builds
+        each one on a worker.
+        """
+        import cloudpickle
+
+        for name, cls in classes.items():
+            module = sys.modules.get(cls.__module__)
+            if module is not None and cls.__module__ != "__main__":
+                cloudpickle.register_pickle_by_value(module)
+            try:
+                self.client.submit(_probe, cls, pure=False).result(timeout=60)
+            except Exception as exc:
+                raise InputError(
+                    f"estimator {name!r} (registered at runtime from {cls.__module__}) cannot "
+                    f"be shipped to the Dask workers ({type(exc).__name__}: "
+                    f"{str(exc).splitlines()[0] if str(exc) else ''}); install it as a plugin "
+                    "or run with --serial") from None
+
+    def close(self) -> None:
+        """Shut the client (and the embedded cluster) down."""
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def _probe(cls) -> str:
+    return repr(cls())
+
+
+def executor(backend: Backend):
+    """A :class:`SerialExecutor` or :class:`DaskExecutor` for ``backend``."""
+    return SerialExecutor() if backend.kind == "serial" else DaskExecutor(backend)
+
+
+# ---------------------------------------------------------------------- plan
+def plan(cfg: _config.StudyConfig) -> list[TaskSpec]:
+    """The study's tasks: batches of ``batch_draws`` draws per (speed, level) cell.
+
+    Slow (low-speed, long-record) cells come first so a cluster finishes together.
+    """
+    specs = []
+    for speed in sorted(cfg.speeds_kmh):
+        for level in cfg.uncertainty_pct:
+            draws = cfg.draws(level)
+            for i in range(0, len(draws), cfg.batch_draws):
+                batch = tuple(draws[i:i + cfg.batch_draws])
+                key = f"v={speed:g}|u={level:g}|draws={batch[0]}..{batch[-1]}"
+                specs.append(TaskSpec(key, float(speed), float(level), batch))
+    return specs
+
+
+@dataclass(frozen=True)
+class FitSpec:
+    """One estimator fit: class, parameters, sample time and declared sensor."""
+
+    label: str
+    name: str
+    cls: type
+    params: tuple
+    dt: float
+    sensor: object  # Accelerometer or None
+
+
+def _fit(spec: FitSpec, nominal) -> Fitted:
+    tags = spec.cls.all_tags()
+    est = spec.cls(**{k: _config._thaw(v) for k, v in spec.params})
+    try:
+        est.fit(nominal, spec.dt, sensor=spec.sensor)
+    except Exception as exc:  # reported as a failure of every row of this estimator
+        msg = str(exc).splitlines()[0] if str(exc) else ""
+        return Fitted(spec.label, spec.name, bool(tags["online"]), None,
+                      error=f"fit raised {type(exc).__name__}: {msg}")
+    return Fitted(spec.label, spec.name, bool(tags["online"]), est)
+
+
+def _fit_key(cls, dt: float, sensor) -> tuple:
+    """Fits that give the same estimator share one: the sensor matters only to
+    estimators that use it or train through it."""
+    tags = cls.all_tags()
+    uses = tags.get("uses_sensor") or tags.get("needs_training")
+    return (round(dt, 12), sensor if uses else None)
+
+
+def fit_specs(cfg, classes) -> tuple[list[FitSpec], dict]:
+    """Distinct fits and the map ``(case label, estimator label) -> fit spec``."""
+    unique: dict = {}
+    mapping = {}
+    for case in cfg.cases:
+        real = case.real_sensor()
+        declared = case.declared_sensor()
+        dt = real.dt
+        if declared is not None and not np.isclose(declared.dt, dt, rtol=1e-9):
+            raise InputError(f"sensor case {case.label!r}: the declared rate "
+                             f"{declared.rate_hz:g} Hz differs from the real {real.rate_hz:g} Hz")
+        for e in cfg.estimators:
+            cls = classes[e.label]
+            key = (e.label, *_fit_key(cls, dt, declared))
+            if key not in unique:
+                unique[key] = FitSpec(e.label, e.name, cls, e.params, dt, declared)
+            mapping[(case.label, e.label)] = unique[key]
+    return list(unique.values()), mapping
+
+
+# ------------------------------------------------------------------ metadata
+def _versions() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": sys.version.split()[0]}
+    for pkg in ("pantobench", "numpy", "scipy", "pandas", "numba", "filterpy", "control",
+                "dask", "distributed"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def _estimator_meta(cfg, classes) -> list[dict]:
+    import estimators
+
+    rows = []
+    for e in cfg.estimators:
+        tags = classes[e.label].all_tags()
+        rows.append({"label": e.label, "name": e.name, "params": e.params_dict(),
+                     "source": estimators.source(e.name), "online": bool(tags["online"]),
+                     "uses_sensor": bool(tags.get("uses_sensor", False)),
+                     "has_variance": None})
+    return rows
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+
+
+def _start_text(cfg) -> str:
+    if cfg.start == "rest":
+        return "at rest, logger on from the run's first sample"
+    return f"mid-run, {cfg.start_lead_s:g} s before the report window"
+
+
+def initial_meta(cfg, classes, argv, entropy: int) -> dict:
+    """The store's metadata before any task ran."""
+    from plant import Pantograph
+
+    sensor = dict(cfg.default_sensor)
+    return {
+        "study": cfg.study, "kind": cfg.kind, "config": cfg.to_dict(), "argv": list(argv),
+        "seed_entropy": int(entropy), "config_hash": config_hash(cfg.identity()),
+        "catenary": cfg.catenary, "source_pantograph": cfg.source_pantograph,
+        "pantograph": cfg.pantograph, "mode": cfg.mode, "model": cfg.model, "dt_s": cfg.dt_s,
+        "sensor": {k: list(v) if isinstance(v, tuple) else v for k, v in sensor.items()},
+        "sensor_told": [c.told for c in cfg.cases],
+        "prior_force_N": Pantograph.preset(cfg.pantograph).static_force,
+        "start": _start_text(cfg), "estimators": _estimator_meta(cfg, classes),
+        "versions": _versions(), "started": _now(), "finished": None, "wall_s": None,
+        "n_tasks": len(plan(cfg)), "n_failed": 0,
+    }
+
+
+# ---------------------------------------------------------------------- run
+def _classes(cfg) -> dict:
+    import estimators
+
+    return {e.label: estimators.get(e.name) for e in cfg.estimators}
+
+
+def _runtime_classes(cfg, classes) -> dict:
+    import estimators
+
+    return {e.name: classes[e.label] for e in cfg.estimators
+            if estimators.source(e.name) == "runtime"}
+
+
+def open_store(cfg, out_dir: Path) -> tuple[Store, int | None]:
+    """Check ``out_dir`` (InputError if it holds another study); the stored entropy if any."""
+    store = Store(out_dir)
+    if not store.exists():
+        if out_dir.exists() and not out_dir.is_dir():
+            raise InputError(f"--out {str(out_dir)!r} exists and is not a folder")
+        return store, None
+    try:
+        store.check_same(config_hash(cfg.identity()), cfg.study)
+        stored = store.meta()
+    except InputError:
+        raise
+    except Exception as exc:  # a damaged or foreign SQLite file
+        raise InputError(f"{store.path} is not a readable study store ({exc})") from None
+    entropy = int(stored["seed_entropy"])
+    if cfg.seed is not None and cfg.seed != entropy:
+        raise InputError(f"{out_dir} holds this study with seed {entropy}, not {cfg.seed}: "
+                         "use another --out or the same seed")
+    return store, entropy
+
+
+def prepare(cfg, entropy: int, ex, classes, progress=None) -> Context:
+    """Coupled runs and fits, shared by every task."""
+    from plant import Catenary, Pantograph
+
+    from .runcache import cached_run
+
+    cat = Catenary.preset(cfg.catenary)
+    nominal = Pantograph.preset(cfg.pantograph)
+    source = nominal if cfg.mode == "coupled" else Pantograph.preset(cfg.source_pantograph)
+    records = {}
+    for speed in sorted(cfg.speeds_kmh):
+        rec, _ = cached_run(cat, source, speed, model=cfg.model, dt=cfg.dt_s)
+        records[float(speed)] = _light(rec)
+    specs, mapping = fit_specs(cfg, classes)
+    fitted = {}
+    for spec, result in ex.map(_fit, specs, ex.share(nominal)):
+        fitted[spec] = result
+        if progress is not None:
+            progress(spec)
+    fits = {k: fitted[s] for k, s in mapping.items()}
+    return Context(
+        entropy=int(entropy), kind=cfg.kind, mode=cfg.mode, start=cfg.start,
+        start_lead_s=cfg.start_lead_s, nominal=nominal, records=records, cases=cfg.cases,
+        fits=fits, labels=tuple(e.label for e in cfg.estimators),
+        catenary=cat if cfg.mode == "coupled" else None, model=cfg.model,
+        sensors={c.label: c.real_sensor() for c in cfg.cases},
+    )
+
+
+def _light(record):
+    """The record without what no task reads (support uplift, dropper slack): less to ship."""
+    n = record.t.size
+    return replace(record, support_uplift=np.zeros((n, 0)),
+                   dropper_slack=np.zeros((n, 0), dtype=bool))
+
+
+def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False) -> dict:
+    """Run (or resume) a study into ``out_dir`` and export its report.
+
+    Parameters
+    ----------
+    cfg : studies.config.StudyConfig
+        The resolved study.
+    out_dir : path-like
+        Output folder; created only once the input is known to be good.
+    backend : Backend
+        Where the tasks run.
+    argv : sequence of str
+        The command line (recorded).
+    quiet : bool
+        No progress bar.
+
+    Returns
+    -------
+    dict
+        ``{"store": Path, "ran": int, "skipped": int, "failed": int, "wall_s": float,
+        "files": {name: Path}}``.
+    """
+    from tqdm import tqdm
+
+    t0 = time.perf_counter()
+    out_dir = Path(out_dir)
+    classes = _classes(cfg)
+    store, stored_entropy = open_store(cfg, out_dir)
+    entropy = (stored_entropy if stored_entropy is not None
+               else cfg.seed if cfg.seed is not None else np.random.SeedSequence().entropy)
+    cfg = _config.with_seed(cfg, entropy)
+    fit_specs(cfg, classes)  # the case/rate checks, before anything is created
+    ex = executor(backend)
+    try:
+        ex.check_shippable(_runtime_classes(cfg, classes))
+        if not store.exists():
+            store.create(initial_meta(cfg, classes, argv, entropy))
+        specs = plan(cfg)
+        done = store.done()
+        todo = [s for s in specs if s.key not in done]
+        ran, failed = 0, 0
+        if todo:
+            bar = tqdm(total=len(todo), desc=cfg.study, unit="task", file=sys.stderr,
+                       disable=quiet, dynamic_ncols=True)
+            bar.set_postfix_str("coupled runs and fits")
+            ctx = prepare(cfg, entropy, ex, classes)
+            bar.set_postfix_str("")
+            shared = ex.share(ctx)
+            for spec, result in ex.map(run_task, todo, shared):
+                store.write_task(spec.key, result)
+                ran += 1
+                failed += len(result.failures)
+                bar.update()
+            bar.close()
+    finally:
+        ex.close()
+    return _finish(store, cfg, out_dir, t0, len(specs) - len(todo), ran)
+
+
+def _finish(store: Store, cfg, out_dir: Path, t0: float, skipped: int, ran: int) -> dict:
+    meta = store.meta()
+    scores = store.scores()
+    failures = store.failures()
+    for e in meta["estimators"]:
+        cov = scores.loc[scores["label"] == e["label"], "coverage95"]
+        e["has_variance"] = bool(cov.notna().any())
+    wall = (meta.get("wall_s") or 0.0) + (time.perf_counter() - t0)
+    store.update_meta({"estimators": meta["estimators"], "finished": _now(), "wall_s": wall,
+                       "n_failed": int(len(failures)), "n_tasks": len(plan(cfg))})
+    files = export(out_dir, store)
+    store.close()
+    return {"store": store.path, "ran": ran, "skipped": skipped, "failed": int(len(failures)),
+            "wall_s": wall, "files": files}
+
+
+def export(out_dir: Path, store: Store) -> dict:
+    """The report from the store: :func:`studies.report.export` (CSV-only fallback)."""
+    try:
+        from . import report
+    except ImportError:
+        report = None
+    fn = getattr(report, "export", None)
+    if fn is not None:
+        return fn(out_dir, store)
+    from plant._io import atomic_write
+
+    path = atomic_write(Path(out_dir) / "scores.csv",
+                        lambda fh: store.scores().to_csv(fh, index=False), mode="w")
+    return {"scores.csv": path}

@@ -1,0 +1,258 @@
+"""Durable, resumable study results: one SQLite file per output folder.
+
+``study.sqlite`` (stdlib :mod:`sqlite3`, WAL journal) holds
+
+* ``meta``: key -> JSON value (the study's metadata, see :meth:`Store.meta`),
+  including ``config_hash``, the hash of the resolved configuration a resumed
+  study must match;
+* ``tasks``: one row per finished task (UNIQUE ``task_key``);
+* ``scores``: one row per (speed, level, draw, sensor case, label), UNIQUE;
+* ``failures``: one row per estimator label that raised or returned
+  non-finite values in a task, with its message;
+* ``series_truth`` / ``series_estimate``: the example time series
+  (uncertainty 0, draw 0), arrays stored as ``.npy`` bytes.
+
+Everything a task produced is written in one transaction together with its
+``tasks`` row, so a study killed at any moment (SIGKILL included) holds each
+task completely or not at all, and a rerun does exactly the missing ones.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+
+from plant._validate import InputError
+
+FILENAME = "study.sqlite"
+
+#: Columns of the scores table, in order (the contract with the report).
+KEY_COLUMNS = ["speed_kmh", "uncertainty_pct", "draw", "sensor_case", "label"]
+SCORE_COLUMNS = KEY_COLUMNS + [
+    "sensor_told", "estimator", "online",
+    "nrmse_dyn", "nrmse", "rmse_N", "rmse_dyn_N", "mean_err_N", "std_err_pct",
+    "stat_max_err_N", "stat_min_err_N", "max_err_N", "min_err_N", "corr",
+    "band_0.5_2_nrmse", "band_2_5_nrmse", "band_5_10_nrmse", "band_10_20_nrmse",
+    "convergence_s", "coverage95", "head_mass_err_pct",
+    "truth_mean_N", "truth_std_N", "truth_stat_max_N", "truth_stat_min_N", "truth_max_N",
+    "truth_min_N", "truth_kurtosis", "truth_loss_pct",
+    "est_mean_N", "est_std_N", "est_stat_max_N", "est_stat_min_N", "est_max_N", "est_min_N",
+    "est_kurtosis", "task_key", "wall_s",
+]
+FAILURE_COLUMNS = ["task_key", "speed_kmh", "uncertainty_pct", "draw", "sensor_case", "label",
+                   "message"]
+_TYPES = {"speed_kmh": "REAL", "uncertainty_pct": "REAL", "draw": "INTEGER",
+          "sensor_case": "TEXT", "label": "TEXT", "sensor_told": "INTEGER", "estimator": "TEXT",
+          "online": "INTEGER", "task_key": "TEXT", "message": "TEXT"}
+_BOOL = ("sensor_told", "online")
+
+
+def _q(name: str) -> str:
+    return '"' + name.replace('"', '""') + '"'
+
+
+def _cols(names) -> str:
+    return ", ".join(f"{_q(c)} {_TYPES.get(c, 'REAL')}" for c in names)
+
+
+_SCHEMA = f"""
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS tasks (task_key TEXT PRIMARY KEY, wall_s REAL, n_rows INTEGER,
+                                  n_failed INTEGER);
+CREATE TABLE IF NOT EXISTS scores ({_cols(SCORE_COLUMNS)},
+                                   UNIQUE ({", ".join(_q(c) for c in KEY_COLUMNS)}));
+CREATE TABLE IF NOT EXISTS failures ({_cols(FAILURE_COLUMNS)},
+                                     UNIQUE ({", ".join(_q(c) for c in KEY_COLUMNS)}));
+CREATE TABLE IF NOT EXISTS series_truth (speed_kmh REAL, sensor_case TEXT, dt REAL, t BLOB,
+                                         truth BLOB, in_window BLOB,
+                                         UNIQUE (speed_kmh, sensor_case));
+CREATE TABLE IF NOT EXISTS series_estimate (speed_kmh REAL, sensor_case TEXT, label TEXT,
+                                            estimate BLOB, variance BLOB,
+                                            UNIQUE (speed_kmh, sensor_case, label));
+"""
+
+
+def config_hash(identity: dict) -> str:
+    """Hash of a resolved configuration (``StudyConfig.identity()``)."""
+    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _blob(arr) -> bytes | None:
+    if arr is None:
+        return None
+    buf = io.BytesIO()
+    np.save(buf, np.asarray(arr), allow_pickle=False)
+    return buf.getvalue()
+
+
+def _array(blob):
+    return None if blob is None else np.load(io.BytesIO(blob), allow_pickle=False)
+
+
+class Store:
+    """The results of one study, in ``<folder>/study.sqlite``.
+
+    Parameters
+    ----------
+    path : path-like
+        The SQLite file, or the output folder holding it. Opening does not
+        create anything; :meth:`create` does.
+    """
+
+    def __init__(self, path):
+        path = Path(path)
+        self.path = path / FILENAME if path.suffix != ".sqlite" else path
+        self._con: sqlite3.Connection | None = None
+
+    # ------------------------------------------------------------ lifecycle
+    def exists(self) -> bool:
+        """Whether the file exists."""
+        return self.path.exists()
+
+    def _connect(self) -> sqlite3.Connection:
+        if self._con is None:
+            if not self.path.exists():
+                raise InputError(f"no study results at {str(self.path)!r}")
+            self._con = sqlite3.connect(self.path, timeout=30.0)
+            self._con.execute("PRAGMA journal_mode=WAL")
+            self._con.execute("PRAGMA synchronous=NORMAL")
+        return self._con
+
+    def close(self) -> None:
+        """Close the connection (reopened on the next call)."""
+        if self._con is not None:
+            self._con.close()
+            self._con = None
+
+    def create(self, meta: dict) -> None:
+        """Create the file and its tables and write ``meta`` (must hold ``config_hash``)."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        con = sqlite3.connect(self.path, timeout=30.0)
+        con.execute("PRAGMA journal_mode=WAL")
+        with con:
+            con.executescript(_SCHEMA)
+        con.close()
+        self.update_meta(meta)
+
+    def check_same(self, config_hash_: str, study: str) -> None:
+        """Refuse (InputError) if the stored study has another configuration."""
+        stored = self.meta()
+        if stored.get("config_hash") != config_hash_:
+            raise InputError(
+                f"{self.path.parent} holds study {stored.get('study')!r} with another "
+                f"configuration (hash {stored.get('config_hash')} != {config_hash_} for "
+                f"{study!r}): use another --out or the same arguments")
+
+    # --------------------------------------------------------------- writes
+    def update_meta(self, values: dict) -> None:
+        """Set meta keys (JSON values), in one transaction."""
+        con = self._connect()
+        with con:
+            con.executemany("INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)",
+                            [(k, json.dumps(v)) for k, v in values.items()])
+
+    def write_task(self, task_key: str, result) -> None:
+        """Store everything one task produced and mark it done, in one transaction.
+
+        Parameters
+        ----------
+        task_key : str
+            The task's unique key.
+        result : studies.tasks.TaskResult
+            Its score rows, failures and series.
+        """
+        con = self._connect()
+        with con:
+            if result.rows:
+                cols = ", ".join(_q(c) for c in SCORE_COLUMNS)
+                marks = ", ".join("?" * len(SCORE_COLUMNS))
+                con.executemany(f"INSERT INTO scores ({cols}) VALUES ({marks})",
+                                [_row(r, SCORE_COLUMNS) for r in result.rows])
+            if result.failures:
+                cols = ", ".join(_q(c) for c in FAILURE_COLUMNS)
+                marks = ", ".join("?" * len(FAILURE_COLUMNS))
+                con.executemany(f"INSERT INTO failures ({cols}) VALUES ({marks})",
+                                [_row(r, FAILURE_COLUMNS) for r in result.failures])
+            for s in result.series_truth:
+                con.execute("INSERT INTO series_truth VALUES (?, ?, ?, ?, ?, ?)",
+                            (s["speed_kmh"], s["sensor_case"], s["dt"], _blob(s["t"]),
+                             _blob(s["truth"]), _blob(s["in_window"])))
+            for s in result.series_estimate:
+                con.execute("INSERT INTO series_estimate VALUES (?, ?, ?, ?, ?)",
+                            (s["speed_kmh"], s["sensor_case"], s["label"],
+                             _blob(s["estimate"]), _blob(s["variance"])))
+            con.execute("INSERT INTO tasks VALUES (?, ?, ?, ?)",
+                        (task_key, result.wall_s, len(result.rows), len(result.failures)))
+
+    # ---------------------------------------------------------------- reads
+    def meta(self) -> dict:
+        """The study's metadata (see the report contract), key -> value."""
+        rows = self._connect().execute("SELECT key, value FROM meta").fetchall()
+        return {k: json.loads(v) for k, v in rows}
+
+    def done(self) -> set[str]:
+        """Keys of the finished tasks."""
+        return {r[0] for r in self._connect().execute("SELECT task_key FROM tasks")}
+
+    def scores(self):
+        """All score rows as a tidy :class:`pandas.DataFrame` (columns :data:`SCORE_COLUMNS`)."""
+        return self._frame("scores", SCORE_COLUMNS)
+
+    def failures(self):
+        """Failed (task, label) rows: :data:`FAILURE_COLUMNS`."""
+        return self._frame("failures", FAILURE_COLUMNS)
+
+    def _frame(self, table: str, columns):
+        import pandas as pd
+
+        order = ", ".join(_q(c) for c in KEY_COLUMNS)
+        cur = self._connect().execute(
+            f"SELECT {', '.join(_q(c) for c in columns)} FROM {table} ORDER BY {order}")
+        df = pd.DataFrame(cur.fetchall(), columns=columns)
+        for c in columns:
+            kind = _TYPES.get(c, "REAL")
+            if c in _BOOL:
+                df[c] = df[c].astype(bool)
+            elif kind == "INTEGER":
+                df[c] = df[c].astype("int64")
+            elif kind == "REAL":
+                df[c] = pd.to_numeric(df[c]).astype(float)  # NULL (stored NaN) -> NaN
+            else:
+                df[c] = df[c].astype(object)
+        return df
+
+    def series(self) -> list[dict]:
+        """Example time series at uncertainty 0, draw 0: one dict per (speed, case, label).
+
+        Keys ``speed_kmh, sensor_case, label, dt, t, truth, estimate, variance,
+        in_window``; the truth (unfiltered) is in every entry.
+        """
+        con = self._connect()
+        truths = {(r[0], r[1]): r for r in con.execute("SELECT * FROM series_truth")}
+        out = []
+        for speed, case, label, est, var in con.execute(
+                "SELECT * FROM series_estimate ORDER BY speed_kmh, sensor_case, label"):
+            _, _, dt, t, truth, win = truths[(speed, case)]
+            out.append({"speed_kmh": speed, "sensor_case": case, "label": label, "dt": dt,
+                        "t": _array(t), "truth": _array(truth), "estimate": _array(est),
+                        "variance": _array(var), "in_window": _array(win).astype(bool)})
+        return out
+
+
+def _row(r: dict, columns) -> tuple:
+    out = []
+    for c in columns:
+        v = r[c]
+        if isinstance(v, (bool, np.bool_)):
+            v = int(v)
+        elif isinstance(v, np.integer):
+            v = int(v)
+        elif isinstance(v, np.floating):
+            v = float(v)
+        out.append(v)
+    return tuple(out)

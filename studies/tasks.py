@@ -1,0 +1,292 @@
+"""One task of a study: a batch of draws of one (speed, level) cell, scored.
+
+:func:`run_task` is pure: its rows depend only on the task's spec and the
+shared :class:`Context` (records, fitted estimators, the study's entropy), so
+a task gives the same numbers in any process, in any order.
+
+For each draw of the batch:
+
+1. Seeds: ``SeedSequence(entropy, spawn_key=(speed in m/h, level in 0.001 %,
+   draw + 1))`` — keyed by the coordinates' *values*, so a draw keeps its
+   numbers when other speeds or levels are added — spawns two children, the
+   parameter draw and the sensor noise.
+2. The true pantograph: the nominal estimation preset, or
+   ``perturbed(u / 100, rng)`` (draw >= 0), or the corner
+   ``perturbed(u / 100, corner=True)`` (draw -1).
+3. Its truth: in replay mode the source run's contact force drives it; in
+   coupled mode it runs under the catenary itself.
+4. For each sensor case, :func:`plant.drive.measure` with a fresh generator
+   from the same noise child (common random numbers: every case and every
+   estimator of a draw sees the same draw, start and noise sequence), then
+   every estimator's ``estimate(acc, F0 prior)`` scored over the report
+   window after the 20 Hz low-pass (:mod:`estimators.scoring`).
+
+An estimator that raises or returns non-finite values becomes a failure row
+with its message; the task goes on.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from estimators.scoring import convergence_time, coverage, errors, statistics
+from plant.drive import measure, window_start_s
+from plant.pantograph import Pantograph
+
+#: Score-column names of the keys of :func:`estimators.scoring.errors`.
+_ERRORS = {"nrmse_dynamic": "nrmse_dyn", "nrmse": "nrmse", "rmse": "rmse_N",
+           "rmse_dynamic": "rmse_dyn_N", "mean_error": "mean_err_N",
+           "stat_max_error": "stat_max_err_N", "stat_min_error": "stat_min_err_N",
+           "max_error": "max_err_N", "min_error": "min_err_N", "correlation": "corr",
+           "band_0.5_2_nrmse": "band_0.5_2_nrmse", "band_2_5_nrmse": "band_2_5_nrmse",
+           "band_5_10_nrmse": "band_5_10_nrmse", "band_10_20_nrmse": "band_10_20_nrmse"}
+_STATS = {"mean": "mean_N", "std": "std_N", "stat_max": "stat_max_N", "stat_min": "stat_min_N",
+          "max": "max_N", "min": "min_N", "kurtosis": "kurtosis"}
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """Coordinates of one task.
+
+    Attributes
+    ----------
+    key : str
+        Unique key (stored with its rows).
+    speed_kmh, uncertainty_pct : float
+        The cell.
+    draws : tuple of int
+        Draw indices (``-1`` is the corner).
+    """
+
+    key: str
+    speed_kmh: float
+    uncertainty_pct: float
+    draws: tuple
+
+
+@dataclass(frozen=True)
+class Fitted:
+    """A fitted estimator with what the rows report about it.
+
+    ``estimator`` is ``None`` and ``error`` says why when its fit raised.
+    """
+
+    label: str
+    name: str
+    online: bool
+    estimator: object
+    error: str | None = None
+
+
+@dataclass
+class Context:
+    """What every task shares (scattered once to each worker).
+
+    Attributes
+    ----------
+    entropy : int
+        The study's SeedSequence entropy.
+    kind, mode, start : str
+        Study kind, drive mode, ``"mid-run"`` or ``"rest"``.
+    start_lead_s : float
+        Mid-run switch-on lead before the report window (s).
+    nominal : plant.Pantograph
+        The estimation pantograph (nominal model; its F0 is the prior).
+    records : dict
+        Speed (km/h) -> coupled RunRecord (replay source, or the nominal
+        pantograph's own run in coupled mode).
+    cases : tuple of studies.config.SensorCase
+    fits : dict
+        ``(case label, estimator label)`` -> :class:`Fitted`.
+    labels : tuple of str
+        Estimator labels in report order.
+    catenary : plant.Catenary or None
+        The line, for coupled-mode draws.
+    model : str
+        Catenary solver of coupled-mode draws.
+    """
+
+    entropy: int
+    kind: str
+    mode: str
+    start: str
+    start_lead_s: float
+    nominal: Pantograph
+    records: dict
+    cases: tuple
+    fits: dict
+    labels: tuple
+    catenary: object = None
+    model: str = "modal"
+    sensors: dict = field(default_factory=dict)
+
+
+@dataclass
+class TaskResult:
+    """Everything one task produced (stored in one transaction)."""
+
+    rows: list = field(default_factory=list)
+    failures: list = field(default_factory=list)
+    series_truth: list = field(default_factory=list)
+    series_estimate: list = field(default_factory=list)
+    wall_s: float = 0.0
+
+
+def draw_seeds(entropy: int, speed_kmh: float, uncertainty_pct: float, draw: int):
+    """The (parameter, noise) SeedSequences of one draw.
+
+    Parameters
+    ----------
+    entropy : int
+        The study's entropy.
+    speed_kmh, uncertainty_pct : float
+        The cell (keyed by value: m/h and 0.001 % as integers).
+    draw : int
+        Draw index, ``-1`` for the corner.
+
+    Returns
+    -------
+    tuple of numpy.random.SeedSequence
+    """
+    key = (int(round(speed_kmh * 1000)), int(round(uncertainty_pct * 1000)), int(draw) + 1)
+    return tuple(np.random.SeedSequence(entropy, spawn_key=key).spawn(2))
+
+
+def true_pantograph(nominal: Pantograph, uncertainty_pct: float, draw: int, seed) -> Pantograph:
+    """The drawn truth: nominal at 0 %, the corner for draw -1, else a random draw."""
+    u = uncertainty_pct / 100.0
+    if u == 0:
+        return nominal
+    if draw < 0:
+        return nominal.perturbed(u, corner=True)
+    return nominal.perturbed(u, np.random.default_rng(seed))
+
+
+class _ReplayOnce(Pantograph):
+    """A pantograph whose ``replay`` of one force is computed once (sensor cases share it)."""
+
+    def replay(self, dt, force):  # noqa: D102 - same contract as Pantograph.replay
+        memo = self.__dict__.get("_memo")
+        if memo is None or memo[0] != dt or memo[1] is not force:
+            memo = (dt, force, super().replay(dt, force))
+            object.__setattr__(self, "_memo", memo)
+        return memo[2]
+
+
+def _memo(p: Pantograph) -> Pantograph:
+    return _ReplayOnce(p.masses, p.stiffness, p.damping, p.static_force, p.name, p.note)
+
+
+def _truth_record(spec: TaskSpec, ctx: Context, panto: Pantograph):
+    record = ctx.records[spec.speed_kmh]
+    if ctx.mode == "coupled" and panto is not ctx.nominal:
+        from plant.coupled import run
+
+        record = run(ctx.catenary, panto, spec.speed_kmh, model=ctx.model, dt=record.dt)
+    return record
+
+
+def run_task(spec: TaskSpec, ctx: Context) -> TaskResult:
+    """Score every estimator on every draw and sensor case of one task.
+
+    Parameters
+    ----------
+    spec : TaskSpec
+        The task.
+    ctx : Context
+        Shared records and fitted estimators.
+
+    Returns
+    -------
+    TaskResult
+    """
+    t0 = time.perf_counter()
+    out = TaskResult()
+    nominal_memo = _memo(ctx.nominal)
+    for draw in spec.draws:
+        param_seed, noise_seed = draw_seeds(ctx.entropy, spec.speed_kmh, spec.uncertainty_pct,
+                                            draw)
+        panto = true_pantograph(ctx.nominal, spec.uncertainty_pct, draw, param_seed)
+        record = _truth_record(spec, ctx, panto)
+        driven = nominal_memo if panto is ctx.nominal else _memo(panto)
+        start = None if ctx.start == "rest" else window_start_s(record) - ctx.start_lead_s
+        head_err = 100.0 * (panto.head_mass - ctx.nominal.head_mass) / ctx.nominal.head_mass
+        for case in ctx.cases:
+            sensor = ctx.sensors[case.label]
+            data = measure(record, driven, sensor, np.random.default_rng(noise_seed),
+                           mode=ctx.mode, start=start)
+            coords = {"speed_kmh": spec.speed_kmh, "uncertainty_pct": spec.uncertainty_pct,
+                      "draw": draw, "sensor_case": case.label}
+            example = spec.uncertainty_pct == 0 and draw == 0
+            _score_case(out, spec, ctx, case, data, coords, head_err, example)
+    out.wall_s = time.perf_counter() - t0
+    return out
+
+
+def _score_case(out: TaskResult, spec, ctx, case, data, coords, head_err, example) -> None:
+    truth_stats = statistics(data.force, data.dt, window=data.in_window)
+    truth = {f"truth_{v}": getattr(truth_stats, k) for k, v in _STATS.items()}
+    truth["truth_loss_pct"] = truth_stats.loss_of_contact_pct
+    if example:
+        out.series_truth.append({"speed_kmh": spec.speed_kmh, "sensor_case": case.label,
+                                 "dt": data.dt, "t": data.t, "truth": data.force,
+                                 "in_window": data.in_window})
+    prior = ctx.nominal.static_force
+    for label in ctx.labels:
+        fitted = ctx.fits[(case.label, label)]
+        t0 = time.perf_counter()
+        try:
+            if fitted.estimator is None:
+                raise FitFailed(fitted.error)
+            est = fitted.estimator.estimate(data.acc, prior)
+            scores = _scores(data, est)
+        except Exception as exc:  # an estimator's failure is a result, not a crash
+            msg = str(exc).splitlines()[0] if str(exc) else ""
+            out.failures.append(coords | {"task_key": spec.key, "label": label,
+                                          "message": f"{type(exc).__name__}: {msg}"})
+            continue
+        out.rows.append(coords | {
+            "label": label, "sensor_told": case.told, "estimator": fitted.name,
+            "online": fitted.online, "head_mass_err_pct": head_err, "task_key": spec.key,
+        } | scores | truth | {"wall_s": time.perf_counter() - t0})
+        if example:
+            out.series_estimate.append({"speed_kmh": spec.speed_kmh, "sensor_case": case.label,
+                                        "label": label, "estimate": est.force,
+                                        "variance": est.variance})
+
+
+class FitFailed(RuntimeError):
+    """The estimator's fit raised; every row it would have scored fails."""
+
+
+class NonFiniteEstimate(ValueError):
+    """An estimator returned NaN or infinite forces or variances."""
+
+
+def _scores(data, est) -> dict:
+    force = np.asarray(est.force, dtype=float)
+    if force.shape != data.force.shape:
+        raise NonFiniteEstimate(f"estimate has shape {force.shape}, expected {data.force.shape}")
+    bad = ~np.isfinite(force)
+    if bad.any():
+        raise NonFiniteEstimate(f"non-finite force {force[bad][0]!r} at sample "
+                                f"{int(np.flatnonzero(bad)[0])} of {force.size}")
+    win = data.in_window
+    e = errors(data.force, force, data.dt, window=win)
+    row = {col: e[key] for key, col in _ERRORS.items()}
+    row["std_err_pct"] = 100.0 * (e["std_ratio"] - 1.0)
+    est_stats = statistics(force, data.dt, window=win)
+    row |= {f"est_{v}": getattr(est_stats, k) for k, v in _STATS.items()}
+    row["convergence_s"] = convergence_time(data.force, force, data.dt, win)
+    var = est.variance
+    if var is None:
+        row["coverage95"] = float("nan")
+    else:
+        var = np.asarray(var, dtype=float)
+        if not np.isfinite(var).all():
+            raise NonFiniteEstimate("non-finite variance")
+        row["coverage95"] = coverage(data.force, force, var, win)
+    return row
