@@ -1,0 +1,66 @@
+"""Study reports: ``scores.csv``, ``summary.csv`` and a self-contained ``index.html``.
+
+:func:`export` is the one entry point: the studies engine calls it at the
+end of a study (and after a resume) with the study's results store. The
+report reads only what the store's read methods return (``meta()``,
+``scores()``, ``failures()``, ``series()``) and never runs anything.
+
+Modules
+-------
+``tables``    summary over draws, headline slice, ranking (pure pandas)
+``findings``  the recommendation and the sensors study's sentences
+``spectra``   Welch H1 estimate of |P̂/P|
+``figures``   the figures, as base64 PNG data URIs
+``page``      the Jinja2 page (templates in ``studies/templates/``)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from plant._io import atomic_write
+
+from .page import render
+from .tables import sorted_scores, summary
+
+__all__ = ["export", "render", "summary"]
+
+
+def _csv(frame) -> bytes:
+    # bytes, not text mode: the locale's encoding must not decide how a label is written
+    return frame.to_csv(index=False, lineterminator="\n").encode("utf-8")
+
+
+def _write(path: Path, data: bytes) -> Path:
+    return atomic_write(path, lambda fh: fh.write(data))
+
+
+def export(out_dir, store) -> dict[str, Path]:
+    """Write a study's report files into ``out_dir``, each atomically.
+
+    The same store gives the same bytes: rows are sorted by their keys (not
+    by the order tasks finished in) and the page holds no timestamp other
+    than the study's own start and finish.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Directory (created if missing).
+    store : studies.store.Store
+        Anything with the store's read methods ``meta()``, ``scores()``,
+        ``failures()`` and ``series()``.
+
+    Returns
+    -------
+    dict of str to Path
+        ``{"scores": .../scores.csv, "summary": .../summary.csv,
+        "index": .../index.html}``.
+    """
+    out = Path(out_dir)
+    scores = sorted_scores(store.scores())
+    html = render(store).encode("utf-8")
+    return {
+        "scores": _write(out / "scores.csv", _csv(scores)),
+        "summary": _write(out / "summary.csv", _csv(summary(scores))),
+        "index": _write(out / "index.html", html),
+    }

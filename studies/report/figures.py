@@ -1,0 +1,259 @@
+"""The report's figures, each rendered to a base64 PNG ``data:`` URI.
+
+Figures are drawn on :class:`matplotlib.figure.Figure` objects with the Agg
+canvas (no pyplot, no global backend switch) and seaborn's axes-level
+functions, at :data:`DPI`, and saved without a timestamp so the same scores
+give the same bytes. Every function takes DataFrames or series dicts of the
+studies store's shape and returns ``None`` when it has nothing to draw.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+
+import numpy as np
+import pandas as pd
+import seaborn as sns
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from estimators.scoring import lowpass
+
+from .spectra import MIN_COHERENCE, transfer_magnitude
+from .tables import HEADLINE, per_label
+
+#: Resolution of every figure (dots per inch): small pages, readable labels.
+DPI = 90
+_LABEL = "dynamic NRMSE"
+
+
+def _figure(width: float, height: float, nrows: int = 1, ncols: int = 1, **kw):
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
+    return fig, axes
+
+
+def data_uri(fig: Figure) -> str:
+    """The figure as a ``data:image/png;base64,...`` URI (no timestamp, fixed DPI).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+
+    Returns
+    -------
+    str
+    """
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=DPI, metadata={"Software": None})
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _palette(labels) -> dict:
+    labels = sorted(labels)
+    return dict(zip(labels, sns.color_palette("tab10", len(labels)), strict=False))
+
+
+def error_vs_speed(rows: pd.DataFrame) -> str | None:
+    """Median (solid) and p95 (dashed) dynamic NRMSE against speed, online and offline apart.
+
+    Parameters
+    ----------
+    rows : DataFrame
+        Score rows (``store.scores()`` shape) of one sensor case and uncertainty level.
+
+    Returns
+    -------
+    str or None
+        PNG data URI, or None when there is nothing to draw.
+    """
+    ranks = per_label(rows)
+    if ranks.empty:
+        return None
+    colours = _palette(ranks["label"].unique())
+    fig, axes = _figure(9.0, 3.2, 1, 2, sharey=True)
+    for ax, online in zip(axes[0], (True, False), strict=True):
+        sub = ranks[ranks["online"] == online]
+        for label, line in sub.groupby("label", sort=True):
+            ax.plot(line["speed_kmh"], line["median"], "o-", color=colours[label], label=label)
+            ax.plot(line["speed_kmh"], line["p95"], "s--", color=colours[label], alpha=0.7)
+        ax.set(title="online" if online else "offline", xlabel="speed (km/h)")
+        if len(sub):
+            ax.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    axes[0][0].set_ylabel(_LABEL + " (— median, -- p95)")
+    return data_uri(fig)
+
+
+def error_vs_uncertainty(rows: pd.DataFrame) -> str | None:
+    """Box plots of the dynamic NRMSE per estimator, one box per uncertainty level (all speeds).
+
+    Parameters
+    ----------
+    rows : DataFrame
+        Score rows (``store.scores()`` shape) of one sensor case, every level.
+
+    Returns
+    -------
+    str or None
+        PNG data URI, or None when there is nothing to draw.
+    """
+    rnd = rows[rows["draw"] >= 0]
+    if rnd["uncertainty_pct"].nunique() < 2:
+        return None
+    labels = sorted(rnd["label"].unique())
+    fig, axes = _figure(max(6.0, 1.1 * len(labels) + 2), 3.4)
+    sns.boxplot(data=rnd, x="label", y=HEADLINE, hue="uncertainty_pct", order=labels,
+                ax=axes[0][0], fliersize=2, linewidth=0.8, palette="crest")
+    axes[0][0].set(xlabel="", ylabel=_LABEL)
+    axes[0][0].legend(title="uncertainty (%)", fontsize="small")
+    axes[0][0].tick_params(axis="x", labelrotation=20)
+    return data_uri(fig)
+
+
+def error_vs_head_mass(rows: pd.DataFrame) -> str | None:
+    """Dynamic NRMSE against the draw's head-mass error, with the floor |δm/m|.
+
+    Parameters
+    ----------
+    rows : DataFrame
+        Score rows (``store.scores()`` shape) of one sensor case, every level.
+
+    Returns
+    -------
+    str or None
+        PNG data URI, or None when there is nothing to draw.
+    """
+    rnd = rows[rows["draw"] >= 0]
+    if rnd["head_mass_err_pct"].nunique() < 2:
+        return None
+    labels = sorted(rnd["label"].unique())
+    ncols = min(4, len(labels))
+    nrows = -(-len(labels) // ncols)
+    fig, axes = _figure(2.3 * ncols, 2.1 * nrows + 0.3, nrows, ncols, sharex=True, sharey=True)
+    span = np.abs(rnd["head_mass_err_pct"]).max()
+    x = np.linspace(-span, span, 101)
+    for ax, label in zip(axes.flat, labels, strict=False):
+        sub = rnd[rnd["label"] == label]
+        ax.scatter(sub["head_mass_err_pct"], sub[HEADLINE], s=6, alpha=0.5, color="tab:blue")
+        ax.plot(x, np.abs(x) / 100.0, color="black", lw=1, label="floor |δm/m|")
+        ax.set_title(label, fontsize="small")
+    for ax in axes.flat[len(labels):]:
+        ax.set_visible(False)
+    axes.flat[0].legend(fontsize="x-small")
+    fig.supxlabel("head-mass error of the draw (%)")
+    fig.supylabel(_LABEL)
+    return data_uri(fig)
+
+
+def _window(entry: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    dt = float(entry["dt"])
+    both = lowpass(np.column_stack([entry["truth"], entry["estimate"]]), dt)
+    win = np.asarray(entry["in_window"], dtype=bool)
+    return np.asarray(entry["t"])[win], both[win, 0], both[win, 1]
+
+
+def time_series(entries: list[dict]) -> str | None:
+    """Truth against estimate over the report window (20 Hz low-pass) and their histograms.
+
+    Parameters
+    ----------
+    entries : list of dict
+        ``store.series()`` entries of one speed and sensor case, one per label.
+
+    Returns
+    -------
+    str or None
+        PNG data URI, or None without entries.
+    """
+    entries = sorted(entries, key=lambda e: e["label"])
+    if not entries:
+        return None
+    fig, axes = _figure(8.0, 1.1 * len(entries) + 0.5, len(entries), 2, sharex="col",
+                        width_ratios=(3, 1))
+    for (ax_t, ax_h), entry in zip(axes, entries, strict=True):
+        t, truth, est = _window(entry)
+        ax_t.plot(t, truth, color="0.4", lw=0.8, label="truth")
+        ax_t.plot(t, est, color="tab:red", lw=0.8, label="estimate")
+        ax_t.set_ylabel(entry["label"], fontsize="small")
+        bins = np.histogram_bin_edges(np.concatenate([truth, est]), bins=30)
+        ax_h.hist(truth, bins=bins, color="0.4", histtype="stepfilled", alpha=0.4)
+        ax_h.hist(est, bins=bins, color="tab:red", histtype="step")
+    axes[0][0].legend(fontsize="x-small", ncols=2, loc="upper right")
+    axes[-1][0].set_xlabel("time (s)")
+    axes[-1][1].set_xlabel("contact force (N)")
+    return data_uri(fig)
+
+
+def transfer(entries: list[dict]) -> tuple[str | None, list[dict]]:
+    """|P̂/P| over 0.5-20 Hz per estimator, one panel per speed.
+
+    Parameters
+    ----------
+    entries : list of dict
+        ``store.series()`` entries of one sensor case.
+
+    Returns
+    -------
+    uri : str or None
+    resolution : list of dict
+        Per speed: ``speed_kmh``, ``df_hz``, ``segment_s``, ``segments``.
+    """
+    speeds = sorted({float(e["speed_kmh"]) for e in entries})
+    if not speeds:
+        return None, []
+    colours = _palette({e["label"] for e in entries})
+    fig, axes = _figure(min(3.0 * len(speeds), 12.0) + 0.5, 2.8, 1, len(speeds), sharey=True)
+    notes = []
+    for ax, speed in zip(axes[0], speeds, strict=True):
+        for entry in sorted((e for e in entries if float(e["speed_kmh"]) == speed),
+                            key=lambda e: e["label"]):
+            tf = transfer_magnitude(entry["truth"], entry["estimate"], entry["dt"],
+                                    entry["in_window"])
+            colour = colours[entry["label"]]
+            trusted = np.where(tf.coherence >= MIN_COHERENCE, tf.gain, np.nan)
+            ax.plot(tf.freq_hz, tf.gain, color=colour, lw=0.8, alpha=0.3)
+            ax.plot(tf.freq_hz, trusted, color=colour, lw=1.2, label=entry["label"])
+        ax.axhline(1.0, color="black", lw=0.6)
+        ax.set(xscale="log", yscale="log", ylim=(0.1, 10.0), title=f"{speed:g} km/h",
+               xlabel="frequency (Hz)")
+        notes.append({"speed_kmh": speed, "df_hz": tf.df_hz, "segment_s": tf.segment_s,
+                      "segments": tf.segments})
+    axes[0][0].set_ylabel("|P̂/P|")
+    axes[0][-1].legend(fontsize="x-small")
+    return data_uri(fig), notes
+
+
+def sensor_cases(table: pd.DataFrame) -> str | None:
+    """Worst-over-speeds p95 dynamic NRMSE per sensor case and estimator, told and not told.
+
+    Parameters
+    ----------
+    table : DataFrame
+        :func:`studies.report.findings.sensor_table` output.
+
+    Returns
+    -------
+    str or None
+        PNG data URI, or None for an empty table.
+    """
+    if table.empty:
+        return None
+    tolds = sorted(table["sensor_told"].unique(), reverse=True)
+    cases = sorted(table["sensor_case"].unique())
+    fig, axes = _figure(max(6.0, 0.9 * len(cases) * len(tolds) + 2), 3.2, 1, len(tolds),
+                        sharey=True)
+    for ax, told in zip(axes[0], tolds, strict=True):
+        sns.pointplot(data=table[table["sensor_told"] == told], x="sensor_case", y="p95",
+                      hue="label", order=cases, ax=ax, linestyle="none", marker="o",
+                      dodge=0.3, palette=_palette(table["label"].unique()))
+        ax.set(title="told the sensor" if told else "not told the sensor", xlabel="",
+               ylabel="p95 " + _LABEL + " (worst speed)")
+        ax.tick_params(axis="x", labelrotation=20)
+        ax.legend(fontsize="x-small")
+    return data_uri(fig)
+
+
+__all__ = ["DPI", "data_uri", "error_vs_speed", "error_vs_uncertainty", "error_vs_head_mass",
+           "time_series", "transfer", "sensor_cases"]

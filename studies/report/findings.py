@@ -1,0 +1,260 @@
+"""The report's sentences, read from the scores: recommendation and sensor requirements.
+
+:func:`recommend` picks, per speed, the best online and the best offline
+estimator (lowest 95th percentile of the dynamic NRMSE over draws at the
+headline slice, :func:`studies.report.tables.headline_case`) and says in
+one sentence what limits them, from evidence in the scores:
+
+* **the head-mass floor** — above the head-suspension resonance the contact
+  force is about ``F0 - m_head·a_head``, so a head-mass error δm/m makes a
+  relative error of about |δm/m| on the dynamic force that no estimator can
+  beat; the floor is the 95th percentile of |δm/m| over the draws
+  (``head_mass_err_pct``);
+* **the exact-model scores** (uncertainty 0): if they are far below, model
+  error accounts for the rest; if not, the measurement chain or the start;
+* **where the error sits** (per-band NRMSE) and the convergence time after
+  switch-on, to tell the sensor (10-20 Hz) from the start (below 2 Hz);
+* **the spread across estimators**: when they all score alike, the limit is
+  common to all and the sentence says so.
+
+:func:`sensor_requirements` answers the sensors study's question: the
+cheapest sensor case with which the best online and offline estimator stays
+under a given dynamic NRMSE at every speed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .tables import HEADLINE, headline_case, per_label, random_draws, select, worst95
+
+#: Estimators "score alike" when their p95 errors span less than this fraction of the best.
+ALIKE_RTOL = 0.2
+#: The head-mass floor limits an estimator whose p95 error is within this factor of it.
+FLOOR_FACTOR = 1.5
+#: Model error dominates when the exact-model p95 is below this fraction of the headline p95.
+MODEL_SHARE = 0.5
+#: A convergence time (s) above this after switch-on counts as a slow start.
+SLOW_START_S = 0.5
+#: Dynamic-NRMSE targets the sensors study names the cheapest sufficient sensor for.
+TARGETS = (0.05, 0.10)
+
+_BANDS = {"band_0.5_2_nrmse": "0.5-2 Hz", "band_2_5_nrmse": "2-5 Hz",
+          "band_5_10_nrmse": "5-10 Hz", "band_10_20_nrmse": "10-20 Hz"}
+
+
+def _pick(ranks: pd.DataFrame, online: bool) -> dict | None:
+    sub = ranks[(ranks["online"] == online) & ranks["p95"].notna()]
+    if sub.empty:
+        return None
+    best = sub.iloc[0]
+    return {"label": best["label"], "p95": float(best["p95"]), "median": float(best["median"])}
+
+
+def _floor95(rows: pd.DataFrame) -> float:
+    per_draw = random_draws(rows).drop_duplicates("draw")
+    return worst95(np.abs(per_draw["head_mass_err_pct"].to_numpy(float)) / 100.0, "up")
+
+
+def _worst_band(rows: pd.DataFrame) -> tuple[str, float] | None:
+    med = {b: float(np.nanmedian(rows[b])) for b in _BANDS
+           if b in rows and rows[b].notna().any()}
+    if not med:
+        return None
+    band = max(med, key=med.get)
+    return _BANDS[band], med[band]
+
+
+def _exact_model_p95(scores, case, speed, label) -> float | None:
+    if case["uncertainty_pct"] == 0:
+        return None
+    exact = select(scores, 0.0, case["sensor_case"], case["sensor_told"])
+    exact = exact[(exact["speed_kmh"] == speed) & (exact["label"] == label)]
+    return worst95(random_draws(exact)[HEADLINE], "up") if len(exact) else None
+
+
+def _other_cause(best_rows, label, e0) -> str:
+    """Why an estimator is not limited by model error: band, start, sensor."""
+    lead = "" if e0 is None else f"it scores {e0:.3f} even with the exact model, so "
+    band = _worst_band(best_rows)
+    conv = float(np.nanmedian(best_rows["convergence_s"])) \
+        if best_rows["convergence_s"].notna().any() else float("nan")
+    if band is None:
+        return f"{lead}the limit is outside the model (no band errors recorded)"
+    name, value = band
+    if name == "10-20 Hz":
+        return (f"{lead}the sensor dominates: the error of {label} sits mostly in the 10-20 Hz "
+                f"band (NRMSE {value:.3f}), where the anti-alias filter and noise act")
+    if name == "0.5-2 Hz" and conv > SLOW_START_S:
+        return (f"{lead}the start dominates: {label} needs {conv:.2f} s to settle after "
+                f"switch-on and its error sits mostly below 2 Hz (band NRMSE {value:.3f})")
+    return (f"{lead}the measurement chain dominates: the error of {label} sits mostly in "
+            f"the {name} band (NRMSE {value:.3f})")
+
+
+def _cause(scores, rows, case, speed, best) -> str:
+    """The dominant limit of the best estimator at one speed, with its numbers."""
+    best_rows = rows[(rows["speed_kmh"] == speed) & (rows["label"] == best["label"])]
+    e95, floor = best["p95"], _floor95(best_rows)
+    e0 = _exact_model_p95(scores, case, speed, best["label"])
+    if floor > 0 and e95 <= FLOOR_FACTOR * floor:
+        return (f"model error dominates: the head-mass floor (p95 of |δm/m| over the draws, "
+                f"{floor:.3f}) is {floor / e95:.0%} of the p95 error of {best['label']} "
+                f"({e95:.3f}) and no estimator can go below it")
+    if e0 is not None and e0 <= MODEL_SHARE * e95:
+        return (f"model error dominates: with the exact model {best['label']} scores {e0:.3f} "
+                f"against {e95:.3f} at {case['uncertainty_pct']:g} % uncertainty "
+                f"(head-mass floor {floor:.3f})")
+    return _other_cause(best_rows, best["label"], e0)
+
+
+def _limit_sentence(scores, rows, case, speed, ranks) -> str:
+    p95 = ranks["p95"].dropna()
+    best = {"label": ranks.iloc[0]["label"], "p95": float(ranks.iloc[0]["p95"])}
+    cause = _cause(scores, rows, case, speed, best)
+    lo, hi = float(p95.min()), float(p95.max())
+    if len(p95) > 1 and hi - lo <= ALIKE_RTOL * lo:
+        return (f"All {len(p95)} estimators score alike here (p95 {lo:.3f}-{hi:.3f}), "
+                f"so what limits them is common to all: {cause}.")
+    if len(p95) > 1:
+        return f"The estimators differ (p95 {lo:.3f}-{hi:.3f}); for the best, {cause}."
+    return f"For {best['label']}, {cause}."
+
+
+def recommend(scores: pd.DataFrame) -> list[dict]:
+    """Per speed, the best online and offline estimator and what limits them.
+
+    Parameters
+    ----------
+    scores : DataFrame
+        ``store.scores()``.
+
+    Returns
+    -------
+    list of dict
+        One per speed (ascending): ``speed_kmh``, ``online`` and ``offline``
+        (each ``{label, p95, median}`` or None when the study has no such
+        estimator) and ``limit`` (one plain-text sentence).
+    """
+    case = headline_case(scores)
+    rows = select(scores, **case)
+    ranks = per_label(rows)
+    out = []
+    for speed, at in ranks.groupby("speed_kmh", sort=True):
+        at = at[at["p95"].notna()]
+        if at.empty:
+            continue
+        out.append({"speed_kmh": float(speed), "online": _pick(at, True),
+                    "offline": _pick(at, False),
+                    "limit": _limit_sentence(scores, rows, case, speed, at)})
+    return out
+
+
+def sensor_cost(case: str, default: dict) -> tuple:
+    """Sort key of a sensor case from cheapest to dearest.
+
+    A case names its departures from the default sensor as comma-separated
+    ``key=value`` tokens (``rate=2000Hz``, ``aa=off`` or ``aa=<order>``,
+    ``noise=0.2``); tokens without ``=`` (``declared≠real``) describe what the
+    estimator is told, not the hardware, and cost nothing. Cheaper means a
+    lower sample rate, then a simpler anti-alias filter, then more noise.
+
+    Parameters
+    ----------
+    case : str
+        The ``sensor_case`` value.
+    default : dict
+        The default sensor's fields (``meta()["sensor"]``).
+
+    Returns
+    -------
+    tuple
+        ``(rate_hz, aa_order, -noise_rms)``.
+    """
+    spec = {"rate_hz": float(default.get("rate_hz", 1000.0)),
+            "aa_order": float(default.get("aa_order", 4)),
+            "noise_rms": float(default.get("noise_rms", 0.05))}
+    for token in case.split(","):
+        key, sep, value = token.strip().partition("=")
+        if not sep:
+            continue
+        value = value.strip().lower().removesuffix("hz")
+        if key == "rate":
+            spec["rate_hz"] = float(value)
+        elif key == "aa":
+            spec["aa_order"] = 0.0 if value == "off" else float(value)
+        elif key == "noise":
+            spec["noise_rms"] = float(value)
+    return spec["rate_hz"], spec["aa_order"], -spec["noise_rms"]
+
+
+def sensor_table(scores: pd.DataFrame) -> pd.DataFrame:
+    """Worst-over-speeds p95 dynamic NRMSE per (sensor_case, sensor_told, label).
+
+    Parameters
+    ----------
+    scores : DataFrame
+        ``store.scores()`` of a sensors study.
+
+    Returns
+    -------
+    DataFrame
+        At the study's highest uncertainty level, columns ``sensor_case,
+        sensor_told, label, online, p95`` (the largest per-speed p95).
+    """
+    rows = select(scores, uncertainty_pct=float(scores["uncertainty_pct"].max()))
+    out = []
+    for (case, told), group in rows.groupby(["sensor_case", "sensor_told"], sort=True):
+        ranks = per_label(group)
+        for label, sub in ranks.groupby("label", sort=True):
+            out.append({"sensor_case": case, "sensor_told": bool(told), "label": label,
+                        "online": bool(sub["online"].iloc[0]), "p95": float(sub["p95"].max())})
+    return pd.DataFrame(out, columns=["sensor_case", "sensor_told", "label", "online", "p95"])
+
+
+def _told(told: bool) -> str:
+    return "told the sensor" if told else "not told the sensor"
+
+
+def _requirement(table, online, target, default) -> str:
+    kind = "online" if online else "offline"
+    sub = table[(table["online"] == online) & table["p95"].notna()]
+    if sub.empty:
+        return f"no {kind} estimator ran"
+    ok = sub[sub["p95"] <= target]
+    if ok.empty:
+        best = sub.sort_values(["p95", "sensor_case", "label"], kind="stable").iloc[0]
+        return (f"no case meets it {kind} (best: {best['sensor_case']} with {best['label']}, "
+                f"{_told(best['sensor_told'])}, {best['p95']:.3f})")
+    ok = ok.assign(cost=[sensor_cost(c, default) for c in ok["sensor_case"]])
+    best = ok.sort_values(["cost", "p95", "label"], kind="stable").iloc[0]
+    return (f"{kind}, the cheapest case is {best['sensor_case']} with {best['label']} "
+            f"({_told(best['sensor_told'])}, {best['p95']:.3f})")
+
+
+def sensor_requirements(scores: pd.DataFrame, default_sensor: dict,
+                        targets=TARGETS) -> list[str]:
+    """One sentence per target: the cheapest sensor case that meets it, online and offline.
+
+    A case meets a target for an estimator when its p95 dynamic NRMSE is at
+    or below the target at every speed (:func:`sensor_table`); cases are
+    ordered by :func:`sensor_cost`, ties by the error.
+
+    Parameters
+    ----------
+    scores : DataFrame
+        ``store.scores()`` of a sensors study.
+    default_sensor : dict
+        The default sensor's fields (``meta()["sensor"]``).
+    targets : sequence of float
+        Dynamic-NRMSE targets.
+
+    Returns
+    -------
+    list of str
+    """
+    table = sensor_table(scores)
+    return [f"For a p95 dynamic NRMSE of {t:g} or less at every speed: "
+            f"{_requirement(table, True, t, default_sensor)}; "
+            f"{_requirement(table, False, t, default_sensor)}." for t in targets]

@@ -1,0 +1,229 @@
+"""``index.html``: the report page, rendered from Jinja2 templates.
+
+:func:`render` reads the store (through its four read methods), computes the
+tables (:mod:`.tables`), sentences (:mod:`.findings`) and figures
+(:mod:`.figures`), and renders ``studies/templates/report.html.j2`` with
+autoescape on. Tables are pandas Stylers rendered with ``to_html()`` and
+every cell and index label HTML-escaped (estimator labels, sources and
+parameters come from plugins); their ids are fixed, so the page is the same
+bytes for the same store. The page is self-contained: inline CSS, figures as
+``data:`` URIs, no scripts, no external links.
+"""
+
+from __future__ import annotations
+
+import json
+import shlex
+from pathlib import Path
+
+import jinja2
+import pandas as pd
+from markupsafe import Markup
+
+from . import figures, findings, tables
+
+TEMPLATES = Path(__file__).resolve().parents[1] / "templates"
+#: Meta fields listed under "What produced this report", in order.
+PROVENANCE = ("study", "kind", "catenary", "source_pantograph", "pantograph", "mode", "sensor",
+              "prior_force_N", "start", "seed_entropy", "n_tasks", "n_failed", "started",
+              "finished", "wall_s", "versions", "argv")
+
+
+def _key(value) -> str:
+    if isinstance(value, bool):
+        return "told" if value else "not told"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def html_table(frame: pd.DataFrame, uuid: str, precision: int = 3,
+               gradient: list | None = None, index_names: bool = True) -> Markup:
+    """A DataFrame as an escaped HTML table (pandas Styler), fixed id, optional heat map.
+
+    Parameters
+    ----------
+    frame : DataFrame
+        The table; its index and column labels become header cells.
+    uuid : str
+        Id of the table, unique in the page (keeps the output deterministic).
+    precision : int
+        Decimals of float cells.
+    gradient : list, optional
+        Columns shaded by value (light = low), over all of them together.
+    index_names : bool
+        Show the index names (a header row of their own).
+
+    Returns
+    -------
+    markupsafe.Markup
+        The ``<style>`` and ``<table>`` HTML, safe to insert unescaped.
+    """
+    sty = (frame.style.set_uuid(uuid)
+           .format(precision=precision, na_rep="–", escape="html")
+           .format_index(_key, escape="html", axis=0)
+           .format_index(_key, escape="html", axis=1))
+    if not index_names:
+        sty = sty.hide(axis="index", names=True)
+    if gradient:
+        sty = sty.background_gradient(cmap="YlOrRd", axis=None, subset=gradient)
+    return Markup(sty.to_html())
+
+
+def _json(value) -> str:
+    return json.dumps(value, sort_keys=True, default=str, ensure_ascii=False)
+
+
+def provenance(meta: dict) -> list[tuple[str, str]]:
+    """(field, text) pairs of what produced the report, in :data:`PROVENANCE` order.
+
+    Parameters
+    ----------
+    meta : dict
+        ``store.meta()``; missing fields are left out, dicts and lists shown as JSON.
+
+    Returns
+    -------
+    list of (str, str)
+    """
+    out = []
+    for field in PROVENANCE:
+        if field not in meta:
+            continue
+        value = meta[field]
+        if field == "argv":
+            value = shlex.join(str(a) for a in value)
+        elif isinstance(value, dict | list):
+            value = _json(value)
+        out.append((field, str(value)))
+    return out
+
+
+def estimator_table(meta: dict) -> Markup | None:
+    """The estimators of the study: label, registry name, parameters, source, tags.
+
+    Parameters
+    ----------
+    meta : dict
+        ``store.meta()``.
+
+    Returns
+    -------
+    markupsafe.Markup or None
+        Escaped HTML table, None when the meta lists no estimators.
+    """
+    rows = [{"estimator": e.get("name", ""), "params": _json(e.get("params", {})),
+             "source": e.get("source", ""), "online": e.get("online"),
+             "uses sensor": e.get("uses_sensor"), "variance": e.get("has_variance")}
+            for e in meta.get("estimators", [])]
+    if not rows:
+        return None
+    index = pd.Index([e.get("label", "") for e in meta["estimators"]], name="label")
+    return html_table(pd.DataFrame(rows, index=index), "estimators", index_names=False)
+
+
+def _case_text(case: dict, n_draws: int) -> str:
+    told = {None: "", True: ", estimators told the sensor", False: ", not told"}
+    return (f"at {case['uncertainty_pct']:g} % parameter uncertainty, sensor case "
+            f"{case['sensor_case']}{told[case['sensor_told']]}; p95 over {n_draws} random draws")
+
+
+def _sensor_section(scores: pd.DataFrame, meta: dict) -> dict:
+    table = findings.sensor_table(scores)
+    pivot = table.pivot_table(index="sensor_case", columns=["label", "sensor_told"], values="p95")
+    default = meta.get("sensor", {})
+    order = sorted(table["sensor_case"].unique(),
+                   key=lambda c: (findings.sensor_cost(c, default), c))
+    return {"sentences": findings.sensor_requirements(scores, default),
+            "table": html_table(pivot.reindex(order), "sensorcases", gradient=list(pivot.columns)),
+            "figure": figures.sensor_cases(table), "order": order}
+
+
+def _speed_sections(summ, series, case) -> list[dict]:
+    out = []
+    for speed in sorted(summ["speed_kmh"].unique()):
+        entries = [e for e in series if float(e["speed_kmh"]) == speed
+                   and e["sensor_case"] == case["sensor_case"]]
+        stats = tables.signal_statistics(summ, speed, case)
+        out.append({"speed_kmh": float(speed), "figure": figures.time_series(entries),
+                    "stats": html_table(stats, f"stats{len(out)}", precision=2,
+                                            index_names=False)})
+    return out
+
+
+def _scored(scores, summ, series, meta) -> dict:
+    case = tables.headline_case(scores)
+    rows = tables.select(scores, **case)
+    every_level = tables.select(scores, None, case["sensor_case"], case["sensor_told"])
+    pivot = tables.headline_pivot(rows)
+    uri, resolution = figures.transfer([e for e in series
+                                        if e["sensor_case"] == case["sensor_case"]])
+    return {
+        "case_text": _case_text(case, len(tables.random_draws(rows)["draw"].unique())),
+        "recommendations": findings.recommend(scores),
+        "pivot": html_table(pivot, "headline", gradient=list(pivot.columns)),
+        "ranking": html_table(tables.ranking(rows), "ranking"),
+        "fig_speed": figures.error_vs_speed(rows),
+        "fig_uncertainty": figures.error_vs_uncertainty(every_level),
+        "fig_head_mass": figures.error_vs_head_mass(every_level),
+        "speeds": _speed_sections(summ, series, case),
+        "fig_transfer": uri, "resolution": resolution,
+        "sensors": _sensor_section(scores, meta) if meta.get("kind") == "sensors" else None,
+    }
+
+
+def context(store) -> dict:
+    """Everything the template shows, from the store's read methods.
+
+    Parameters
+    ----------
+    store : studies.store.Store
+        Anything with ``meta()``, ``scores()``, ``failures()`` and ``series()``.
+
+    Returns
+    -------
+    dict
+        Template variables; ``scored`` is None when the store has no scores.
+    """
+    meta = store.meta()
+    scores = tables.sorted_scores(store.scores())
+    failures = store.failures()
+    series = sorted(store.series(), key=lambda e: (float(e["speed_kmh"]), str(e["sensor_case"]),
+                                                   str(e["label"])))
+    summ = tables.summary(scores)
+    ctx = {"meta": meta, "title": f"{meta.get('study', 'study')} ({meta.get('kind', '?')})",
+           "n_rows": len(scores), "provenance": provenance(meta),
+           "estimators": estimator_table(meta),
+           "config": json.dumps(meta.get("config", {}), indent=2, sort_keys=True, default=str),
+           "failures": (html_table(failures.reset_index(drop=True), "failures")
+                        if len(failures) else None),
+           "n_failures": len(failures), "scored": None}
+    if len(scores):
+        ctx["scored"] = _scored(scores, summ, series, meta)
+    return ctx
+
+
+def environment() -> jinja2.Environment:
+    """The Jinja2 environment of the report templates (autoescape on, strict undefined).
+
+    Returns
+    -------
+    jinja2.Environment
+    """
+    return jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True,
+                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
+
+
+def render(store) -> str:
+    """The report page of ``store`` as one HTML string.
+
+    Parameters
+    ----------
+    store : studies.store.Store
+        Anything with ``meta()``, ``scores()``, ``failures()`` and ``series()``.
+
+    Returns
+    -------
+    str
+    """
+    return environment().get_template("report.html.j2").render(**context(store))

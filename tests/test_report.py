@@ -1,0 +1,318 @@
+"""Study report: summary numbers, recommendation, page content, escaping, determinism.
+
+The report is tested on synthetic stores of the studies store's read shape
+(:class:`FakeStore`), built from seeded random numbers whose answer is known.
+"""
+
+from __future__ import annotations
+
+import base64
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from studies import report
+from studies.report import findings, tables
+from studies.report.spectra import transfer_magnitude
+
+LABELS = {"akf": True, "uio": True, "akf-rts": False, "gplfm": False}  # label -> online
+METRICS = list(tables.WORSE)
+
+
+class FakeStore:
+    """The four read methods of ``studies.store.Store`` over prepared objects."""
+
+    def __init__(self, meta, scores, failures=None, series=()):
+        self._meta, self._scores, self._series = meta, scores, list(series)
+        self._failures = failures if failures is not None else pd.DataFrame(
+            columns=["task_key", "speed_kmh", "uncertainty_pct", "draw", "sensor_case",
+                     "label", "message"])
+
+    def meta(self):
+        return dict(self._meta)
+
+    def scores(self):
+        return self._scores.copy()
+
+    def failures(self):
+        return self._failures.copy()
+
+    def series(self):
+        return list(self._series)
+
+
+def meta(kind="robustness", labels=LABELS):
+    return {
+        "study": f"test-{kind}", "kind": kind, "config": {"speeds": [250, 300]},
+        "argv": ["study", kind, "--quick"], "seed_entropy": 1234, "catenary": "en50318-2002",
+        "source_pantograph": "en50318-2mass", "pantograph": "seed", "mode": "replay",
+        "sensor": {"rate_hz": 1000.0, "aa_order": 4, "aa_cutoff_hz": 250.0, "noise_rms": 0.05},
+        "prior_force_N": 120.0, "start": "mid-run, 2 s before the report window",
+        "estimators": [{"label": k, "name": k, "params": {}, "source": "builtin", "online": v,
+                        "uses_sensor": False, "has_variance": k.startswith("akf")}
+                       for k, v in labels.items()],
+        "versions": {"numpy": np.__version__}, "started": "2026-12-15T20:00:00",
+        "finished": "2026-12-15T20:10:00", "wall_s": 600.0, "n_tasks": 10, "n_failed": 0,
+    }
+
+
+def score_row(speed, u, draw, label, online, nrmse_dyn, head_pct=0.0, case="default",
+              told=True, rng=None):
+    rng = rng or np.random.default_rng(0)
+    row = {m: float(rng.uniform(0.01, 0.2)) for m in METRICS}
+    row.update({
+        "speed_kmh": float(speed), "uncertainty_pct": float(u), "draw": int(draw),
+        "sensor_case": case, "sensor_told": told, "label": label, "estimator": label,
+        "online": online, "nrmse_dyn": float(nrmse_dyn), "head_mass_err_pct": float(head_pct),
+        "task_key": f"{speed}/{u}/{draw}/{case}", "wall_s": 0.1,
+    })
+    for s in tables.SIGNAL_STATS:
+        row["truth_" + s] = 100.0 + draw
+        row["est_" + s] = 101.0 + draw
+    row["truth_loss_pct"] = 0.0
+    return row
+
+
+def robustness_scores(speeds=(250.0, 300.0), levels=(0.0, 10.0), draws=12, labels=LABELS,
+                      base=None, seed=7, cases=("default",), tolds=(True,)):
+    """Scores whose error is ``base[label]`` plus the draw's head-mass floor plus noise."""
+    rng = np.random.default_rng(seed)
+    base = base or {k: 0.04 + 0.02 * i for i, k in enumerate(labels)}
+    rows = []
+    for u in levels:
+        heads = {d: (u if d < 0 else rng.uniform(-u, u)) for d in range(-1, draws)}
+        for speed in speeds:
+            for d, head in heads.items():
+                for case in cases:
+                    for told in tolds:
+                        for label, online in labels.items():
+                            err = base[label] + abs(head) / 100 + rng.uniform(0, 0.005)
+                            rows.append(score_row(speed, u, d, label, online, err, head, case,
+                                                  told, rng))
+    return pd.DataFrame(rows)
+
+
+def series(speeds=(250.0, 300.0), labels=LABELS, seconds=4.0, dt=1e-3, seed=3):
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, seconds, dt)
+    out = []
+    for speed in speeds:
+        truth = 120 + 25 * np.sin(2 * np.pi * 1.7 * t) + 10 * np.sin(2 * np.pi * 6.0 * t)
+        for label in labels:
+            est = truth + rng.normal(0, 3, t.size)
+            out.append({"speed_kmh": speed, "sensor_case": "default", "label": label, "dt": dt,
+                        "t": t, "truth": truth, "estimate": est, "variance": None,
+                        "in_window": (t > 1.0) & (t < 3.0)})
+    return out
+
+
+def fake_store(kind="robustness", **kw):
+    return FakeStore(meta(kind), robustness_scores(**kw), series=series())
+
+
+# ---- summary.csv -------------------------------------------------------------------------
+
+def test_summary_matches_hand_computation():
+    rng = np.random.default_rng(1)
+    rows = [score_row(250, 10, d, "akf", True, e, h, rng=rng)
+            for d, e, h in ((0, 0.10, 2.0), (1, 0.30, -6.0), (2, 0.20, 4.0), (-1, 0.90, 10.0))]
+    rows[0]["mean_err_N"], rows[1]["mean_err_N"], rows[2]["mean_err_N"] = -4.0, 1.0, 2.0
+    rows[0]["corr"], rows[1]["corr"], rows[2]["corr"] = 0.9, 0.7, 0.8
+    rows[0]["coverage95"], rows[1]["coverage95"], rows[2]["coverage95"] = np.nan, 0.9, 0.8
+    summ = tables.summary(pd.DataFrame(rows))
+    est = summ[summ["signal"] == "akf"].iloc[0]
+    # random draws only: nrmse_dyn 0.10, 0.30, 0.20 -> median 0.20, p95 = 0.20 + 0.9 * 0.10
+    assert est["n_draws"] == 3
+    assert est["nrmse_dyn_median"] == pytest.approx(0.20)
+    assert est["nrmse_dyn_p95"] == pytest.approx(0.29)
+    assert est["nrmse_dyn_corner"] == pytest.approx(0.90)
+    # signed: median of values, p95 of magnitudes |.| = 4, 1, 2 -> 2 + 0.9 * 2
+    assert est["mean_err_N_median"] == pytest.approx(1.0)
+    assert est["mean_err_N_p95"] == pytest.approx(3.8)
+    # shrinking score: 5th percentile of 0.7, 0.8, 0.9 -> 0.7 + 0.1 * 0.1
+    assert est["corr_p95"] == pytest.approx(0.71)
+    # NaN ignored: 0.9, 0.8 -> median 0.85, 5th percentile 0.805
+    assert est["coverage95_median"] == pytest.approx(0.85)
+    assert est["coverage95_p95"] == pytest.approx(0.805)
+    # signal statistics: medians of 101 + draw over draws 0, 1, 2
+    assert est["mean_N"] == pytest.approx(102.0)
+    truth = summ[summ["signal"] == "truth"].iloc[0]
+    assert truth["std_N"] == pytest.approx(101.0) and truth["n_draws"] == 3
+    assert np.isnan(truth["nrmse_dyn_median"])
+
+
+def test_summary_one_row_per_case_and_signal():
+    scores = robustness_scores(draws=5)
+    summ = tables.summary(scores)
+    assert len(summ) == 2 * 2 * (1 + len(LABELS))  # speeds x levels x (truth + labels)
+    assert not summ.duplicated(tables.SUMMARY_KEYS).any()
+    for m in METRICS:
+        assert f"{m}_median" in summ and f"{m}_p95" in summ
+
+
+# ---- recommendation --------------------------------------------------------------------
+
+def test_recommendation_picks_the_known_best():
+    base = {"akf": 0.15, "uio": 0.05, "akf-rts": 0.30, "gplfm": 0.08}
+    recs = findings.recommend(robustness_scores(base=base))
+    assert [r["speed_kmh"] for r in recs] == [250.0, 300.0]
+    for r in recs:
+        assert r["online"]["label"] == "uio" and r["offline"]["label"] == "gplfm"
+        assert r["online"]["p95"] < 0.05 + 0.10 + 0.006  # base + the floor at 10 % + noise
+        assert "estimators differ" in r["limit"]
+
+
+def test_all_alike_sentence_names_the_model_error():
+    base = dict.fromkeys(LABELS, 0.01)
+    recs = findings.recommend(robustness_scores(base=base))
+    for r in recs:
+        assert "All 4 estimators score alike" in r["limit"]
+        assert "head-mass floor" in r["limit"] and "model error dominates" in r["limit"]
+
+
+def test_limit_without_model_error_names_the_band():
+    scores = robustness_scores(base=dict.fromkeys(LABELS, 0.3), levels=(0.0, 1.0))
+    scores["band_10_20_nrmse"] = 0.9
+    recs = findings.recommend(scores)
+    assert all("even with the exact model" in r["limit"] and "10-20 Hz" in r["limit"]
+               and "sensor dominates" in r["limit"] for r in recs)
+
+
+def test_sensor_requirement_names_the_cheapest_case():
+    cases = ("default", "rate=500Hz", "rate=2000Hz", "aa=off")
+    scores = robustness_scores(levels=(5.0,), cases=cases, tolds=(True, False), draws=4)
+    level = {"default": 0.0, "rate=500Hz": 0.2, "rate=2000Hz": 0.0, "aa=off": 0.04}
+    scores["nrmse_dyn"] = scores["nrmse_dyn"] - scores["head_mass_err_pct"].abs() / 100 \
+        + scores["sensor_case"].map(level)
+    text = findings.sensor_requirements(scores, meta()["sensor"], targets=(0.06, 0.10, 0.001))
+    # base errors: akf 0.04, uio 0.06, akf-rts 0.08, gplfm 0.10 (+ <0.005 noise)
+    assert "online, the cheapest case is aa=off" not in text[0]  # 0.08 > 0.06
+    assert "online, the cheapest case is default with akf" in text[0]
+    assert "offline" in text[0] and "no case meets it offline" in text[0]
+    assert "offline, the cheapest case is aa=off with akf-rts" not in text[1]
+    assert "offline, the cheapest case is default with akf-rts" in text[1]
+    assert "no case meets it online (best:" in text[2]
+
+
+def test_sensor_cost_orders_rate_then_filter_then_noise():
+    d = meta()["sensor"]
+    order = sorted(["default", "rate=2000Hz", "aa=off", "noise=0.2", "rate=500Hz"],
+                   key=lambda c: findings.sensor_cost(c, d))
+    assert order == ["rate=500Hz", "aa=off", "noise=0.2", "default", "rate=2000Hz"]
+    assert findings.sensor_cost("declared≠real", d) == findings.sensor_cost("default", d)
+
+
+# ---- spectra ---------------------------------------------------------------------------
+
+def test_transfer_magnitude_recovers_a_known_gain():
+    dt, t = 1e-3, np.arange(0, 3.0, 1e-3)
+    rng = np.random.default_rng(5)
+    truth = rng.normal(0, 1, t.size)
+    tf = transfer_magnitude(truth, 0.5 * truth, dt, (t >= 0.5) & (t < 2.5))
+    assert tf.gain == pytest.approx(np.full(tf.gain.size, 0.5), rel=1e-9)
+    assert tf.segment_s == pytest.approx(1.0) and tf.df_hz == pytest.approx(1.0)
+    assert tf.segments == 3 and tf.freq_hz.min() >= 1.0 and tf.freq_hz.max() <= 20.0
+
+
+# ---- the page --------------------------------------------------------------------------
+
+def _images(html):
+    return re.findall(r'<img src="([^"]*)"', html)
+
+
+def _check_pngs(html):
+    uris = _images(html)
+    for uri in uris:
+        assert uri.startswith("data:image/png;base64,")
+        assert base64.b64decode(uri.split(",", 1)[1]).startswith(b"\x89PNG\r\n\x1a\n")
+    return uris
+
+
+def test_export_writes_three_files_deterministically(tmp_path):
+    store = fake_store()
+    a = report.export(tmp_path / "a", store)
+    shuffled = FakeStore(meta(), store.scores().sample(frac=1.0, random_state=1),
+                         series=series()[::-1])
+    b = report.export(tmp_path / "b", shuffled)
+    assert set(a) == {"scores", "summary", "index"}
+    for key in a:
+        assert a[key].read_bytes() == b[key].read_bytes(), key
+    scores = pd.read_csv(a["scores"])
+    assert len(scores) == len(store.scores())
+    assert list(scores.columns) == list(store.scores().columns)
+    assert not list(tmp_path.glob("*/.*.tmp"))
+
+
+def test_page_sections_in_order_and_self_contained(tmp_path):
+    html = report.export(tmp_path, fake_store())["index"].read_text("utf-8")
+    ids = re.findall(r'<section id="([^"]+)"', html)
+    assert ids == ["recommendation", "ranking", "speed", "uncertainty", "head-mass", "series",
+                   "statistics", "transfer", "failures", "provenance"]
+    assert "<script" not in html.lower() and "<link" not in html.lower()
+    assert not re.search(r'(src|href)="(?!data:|#)', html)
+    assert "http://" not in html and "https://" not in html
+    assert len(_check_pngs(html)) == 6  # speed, uncertainty, head mass, 2 records, transfer
+    assert "seed_entropy</dt><dd>1234" in html and "study robustness --quick" in html
+    assert "Δf = 1.00 Hz (3 segments of 1.00 s)" in html
+    assert "<p>None.</p>" in html  # no failed tasks
+
+
+def test_hostile_label_is_escaped(tmp_path):
+    evil = "<script>alert(1)</script>"
+    labels = {evil: True, "akf-rts": False}
+    store = FakeStore(meta(labels=labels), robustness_scores(labels=labels, draws=3),
+                      failures=pd.DataFrame([{"task_key": "k", "speed_kmh": 250.0,
+                                              "uncertainty_pct": 10.0, "draw": 1,
+                                              "sensor_case": "default", "label": evil,
+                                              "message": "<b>boom</b>"}]),
+                      series=series(labels=labels))
+    out = report.export(tmp_path, store)
+    html = out["index"].read_text("utf-8")
+    assert "<script" not in html.lower()
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html and "&lt;b&gt;boom" in html
+    assert "<b>boom" not in html
+    assert evil in pd.read_csv(out["summary"])["signal"].tolist()
+
+
+def test_speeds_study_has_no_uncertainty_section(tmp_path):
+    store = FakeStore(meta("speeds"), robustness_scores(levels=(0.0,), draws=1),
+                      series=series())
+    html = report.export(tmp_path, store)["index"].read_text("utf-8")
+    assert 'id="uncertainty"' not in html and 'id="sensors"' not in html
+    assert "No figure: error against the head-mass error" in html
+    assert "at 0 % parameter uncertainty" in html
+
+
+def test_sensors_study_shows_the_sensor_section_second(tmp_path):
+    cases = ("default", "rate=2000Hz", "aa=off")
+    store = FakeStore(meta("sensors"), robustness_scores(levels=(5.0,), cases=cases,
+                                                         tolds=(True, False), draws=3),
+                      series=series())
+    html = report.export(tmp_path, store)["index"].read_text("utf-8")
+    ids = re.findall(r'<section id="([^"]+)"', html)
+    assert ids[:3] == ["recommendation", "sensors", "ranking"]
+    assert "For a p95 dynamic NRMSE of 0.05 or less at every speed" in html
+    assert "estimators told the sensor" in html
+    _check_pngs(html)
+
+
+def test_page_with_every_task_failed(tmp_path):
+    empty = robustness_scores().iloc[0:0]
+    fails = pd.DataFrame([{"task_key": "k", "speed_kmh": 250.0, "uncertainty_pct": 0.0,
+                           "draw": 0, "sensor_case": "default", "label": "akf",
+                           "message": "diverged"}])
+    html = report.export(tmp_path, FakeStore(meta(), empty, fails))["index"].read_text("utf-8")
+    assert "every task failed" in html and "diverged" in html
+
+
+def test_robustness_sized_page_is_small(tmp_path):
+    labels = {f"est{i}": i % 2 == 0 for i in range(7)}
+    speeds = (150.0, 200.0, 250.0, 300.0, 320.0)
+    store = FakeStore(meta(labels=labels),
+                      robustness_scores(speeds=speeds, levels=(0.0, 5.0, 10.0, 20.0), draws=30,
+                                        labels=labels),
+                      series=series(speeds=speeds, labels=labels, seconds=8.0))
+    size = report.export(tmp_path, store)["index"].stat().st_size
+    assert size < 5e6, size
