@@ -2,7 +2,9 @@
 
 One private module for what ``luenberger-pso``, ``uio``, ``jis`` and the
 Kalman estimators (:mod:`estimators._kalman`) all use, so that no estimator
-imports helpers from a sibling estimator module:
+imports helpers from a sibling estimator module (the decoupling pieces only
+``uio`` and ``jis`` share live in :mod:`estimators._decoupling`, the
+anti-alias lag compensation in :mod:`estimators._lag`):
 
 * **Discretisation**: :func:`zoh` (zero-order hold of ``(A, B)``) and
   :func:`foh_matrices` / :func:`foh_weights` (first-order hold, exact for an
