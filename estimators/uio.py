@@ -49,19 +49,62 @@ shape coordinates, not on P. Measured at corner = 0.05 Hz (seed and
 en50318-2mass): |T| ≈ 0.04 at 0.01 Hz, |T - 1| ≈ 0.04-0.08 at 1 Hz and
 <= 0.007 at 5 Hz (tested). A lower corner keeps more of the band but lets
 twice-integrated sensor noise through (its variance grows roughly as
-``1/f_c³``). Default ``corner = 0.05 Hz``, chosen as the lowest mean dynamic
-NRMSE over 60 s records of all three presets among 0.02-0.1 Hz; which
-records (seeds) that comparison used is not recorded. Re-checked
-on ``synthetic_training(model, 1e-3, seed=s, duration=60)`` for seeds
-s = 0, 1, 2 (never the conformance scoring seed 424242 nor the test seed
-2024), mean (max) over the 9 preset x seed records: 0.02 Hz 0.067 (0.156),
-0.03 Hz 0.063 (0.108), 0.05 Hz 0.075 (0.090), 0.07 Hz 0.098 (0.117), 0.1 Hz
-0.134 (0.160). On these records 0.03 Hz has the lowest mean and 0.05 Hz the
-lowest worst case; the default stays at 0.05 Hz (the conformance thresholds
-are measured with it). A constant
-accelerometer bias is integrated by the leak into a constant force offset
-(the mean error, not the dynamic part; measured 5-19 N for 0.01 m/s² on
-a_N): de-bias the accelerations first.
+``1/f_c³``) and a constant accelerometer bias becomes a force offset that
+grows as ``1/f_c²``.
+
+Unknown start (switched on mid-run)
+-----------------------------------
+On a record that starts in motion the observer starts at ``x̂ = 0`` and its
+error along (v1, v2) -- the head position and velocity at switch-on -- is
+invisible to every measurement; the leak alone forgets it with its own time
+constant (4.5 s at 0.05 Hz: a mean error of tens of N two seconds later).
+With ``unknown_start=True`` (default) the switch-on state along (v1, v2) is
+estimated by causal least squares under the leak's own prior, a dynamic
+force of zero mean (:func:`estimators._decoupling.startup_correction`).
+
+Choice of corner and start handling (measured)
+----------------------------------------------
+On ``synthetic_training(model, 1e-3, seed=s, duration=35, warmup=0,
+sensor=Accelerometer())`` for s = 0, 1, 2 and the three presets (9 records;
+never the scoring seed 424242 nor the EN 50318 records), sensor told.
+"full": dynamic NRMSE over 7-35 s, estimator run from the record's start;
+"mid": the estimator switched on at 5 s, scored over 7-9 s; "Δmean":
+|mean error (mid) - mean error (run from the start)| over 7-9 s; "bias":
+force offset after 35 s of 0.01 m/s² on the head channel; "walk": RMS force
+error from a 1e-3 m/s²/√s bias walk on both channels. Mean (max) over the 9:
+
+==================  =============  =============  ============  ===========
+corner, start       full           mid            Δmean (N)     bias (N)
+==================  =============  =============  ============  ===========
+0.03 Hz, LS start   0.047 (0.060)  0.082 (0.132)  2.3 (4.1)     38 (54)
+0.05 Hz, LS start   0.054 (0.073)  0.082 (0.134)  2.2 (3.8)     13 (19)
+0.07 Hz, LS start   0.065 (0.090)  0.082 (0.138)  2.0 (3.1)     6.9 (9.8)
+0.1 Hz, LS start    0.086 (0.123)  0.084 (0.146)  1.7 (3.8)     3.5 (4.9)
+0.2 Hz, LS start    0.158 (0.218)  0.108 (0.202)  0.8 (2.3)     1.0 (1.4)
+0.05 Hz, at zero    0.051 (0.065)  0.041 (0.062)  26.7 (64.8)   13 (19)
+0.1 Hz, at zero     0.086 (0.123)  0.113 (0.223)  7.5 (19.9)    3.5 (4.9)
+0.2 Hz, at zero     0.158 (0.218)  0.092 (0.163)  0.5 (1.6)     1.0 (1.4)
+==================  =============  =============  ============  ===========
+
+(walk: 16, 6.9, 3.8, 2.0, 0.6 N RMS from 0.03 to 0.2 Hz.) Only a fast leak
+(>= 0.2 Hz) or the least-squares start brings the mid-run mean error to a
+few N; the fast leak triples the error of a settled estimator (0.054 ->
+0.158: its phase tail ``2 ζ_c f_c / f`` reaches the span-passing band), the
+LS start costs dynamic accuracy during the first seconds only (mid 0.082
+against 0.041 started at zero, whose mean is off by 27 N). Default: 0.05 Hz
+with the LS start -- the best settled accuracy short of 0.03 Hz, whose bias
+sensitivity is 3x worse. De-bias the accelerations first: the offset is
+13 N per 0.01 m/s² on a_N.
+
+The sensor
+----------
+The method has no place for the anti-alias filter's states: with the
+filter in the model the feedthrough D vanishes and with it the decoupling
+(the force reaches the logged accelerations with relative degree 4). With a
+``sensor`` the accelerations are lag-compensated first
+(:mod:`estimators._lag`: a first-order lead of the filter's group delay,
+1.66 ms for the default sensor); measured on the records above it halves the
+settled error (0.11 -> 0.054 at 0.05 Hz).
 
 Gain of the observable part
 ---------------------------
@@ -94,147 +137,21 @@ from plant import Pantograph
 from plant.sensors import Accelerometer
 
 from . import _validate as check
+from ._decoupling import (
+    BUTTERWORTH_DAMPING,
+    decoupled_system,
+    kalman_split,
+    leak_target,
+    marginal_chain,
+    raised_damping,
+    startup_correction,
+    startup_responses,
+)
+from ._lag import compensate, lead_alpha
 from ._lti import POLE_RTOL, LinearFilter, force_readout, place_observer, pole_mismatch
 from .base import Estimate, ForceEstimator, TrainingData
 
-#: Relative tolerance of the Jordan-chain checks.
-CHAIN_RTOL = 1e-8
-#: The marginal pair counts as isolated when its farther member is at most this
-#: fraction of the distance of the next eigenvalue from ``eig`` (see
-#: :func:`marginal_chain`).
-ISOLATION_RATIO = 0.1
-#: Damping ratio of a second-order Butterworth pair, 1/√2.
-BUTTERWORTH_DAMPING = 2 ** -0.5
-
-
-def decoupled_system(a, b, c, d):
-    """``(Ā, E, Π, C̄)`` of the input-free system ``x' = Ā x + E y``, ``Π y = C̄ x``."""
-    dpinv = np.linalg.pinv(d)
-    proj = np.eye(d.shape[0]) - d @ dpinv
-    u, s, _ = np.linalg.svd(proj)
-    pi = u[:, s > 0.5].T  # orthonormal rows spanning range(I - D D⁺)
-    return a - b @ dpinv @ c, b @ dpinv, pi, pi @ c
-
-
-def marginal_chain(abar, cbar, head: int, n_masses: int, eig: float = 0.0,
-                   unit: float = 1.0, obs_rtol: float = CHAIN_RTOL):
-    """Basis ``(v1, v2)`` of the unobservable marginal subspace of the decoupled system.
-
-    Parameters
-    ----------
-    abar : ndarray
-        Decoupled dynamics (continuous ``Ā`` with ``eig=0``, or sampled ``Ã``
-        with ``eig=1``).
-    cbar : ndarray
-        Decoupled output rows ``C̄``.
-    head : int
-        Index of the head-position state (``N - 1``).
-    n_masses : int
-        N (positions are states ``0..N-1``, velocities ``N..2N-1``).
-    eig : float
-        Where the marginal pair sits: 0 (continuous) or 1 (discrete).
-    unit : float
-        Scale of ``v2``: ``(Ā - eig I) v2 = unit·v1 + (…) v2`` (1 in continuous
-        time, ``dt`` in discrete time).
-    obs_rtol : float
-        Largest accepted ``||C̄ U|| / (||C̄|| ||U||)`` of the subspace basis U
-        (unobservable in exact arithmetic in continuous time; the sampled
-        model's second mode is observable at the O(dt²) level only).
-
-    Returns
-    -------
-    v1, v2 : ndarray
-        ``v1``: the static deflection shape (``(Ā - eig I) v1 = 0``, unit head
-        displacement, zero velocities). ``v2``: the other direction of the
-        2-dimensional invariant subspace of the two eigenvalues closest to
-        ``eig``, with zero head position. In continuous time the pair is a
-        Jordan block, ``Ā v2 = v1``; the ZOH-sampled model keeps one
-        eigenvalue at exactly 1 and moves the other to ``1 - ε``.
-
-    Notes
-    -----
-    Isolation criterion: the second-closest eigenvalue must be at most
-    :data:`ISOLATION_RATIO` (0.1) times as far from ``eig`` as the third; the
-    Schur sort then cuts at the geometric mean of the two distances, a margin
-    of at least √10 on either side. In continuous time the pair is at 0 up to
-    round-off (computed as exactly 0 for the presets; the third is the
-    slowest other mode, 17-21 rad/s). After ZOH sampling one eigenvalue stays at
-    exactly 1 and the other moves to ``1 - ε`` with ``ε = O(dt²)``, while the
-    next ones are ``≈ ω dt`` away: the ratio grows like dt (measured on the
-    presets: 2-7e-4 at 1 ms, 0.4-1.3e-3 at 2 ms, 1-3.3e-3 at 5 ms, 2-6.5e-3
-    at 10 ms, 4-13e-3 at 20 ms), far below 0.1 at any sample time for which the
-    model is meaningful. (The earlier bound of 1e-3 refused 2 ms and above.)
-
-    Raises
-    ------
-    RuntimeError
-        If the two eigenvalues are not isolated near ``eig`` or the subspace
-        is not in the kernel of ``C̄`` (the model lacks the double invariant
-        zero this estimator regularises).
-    """
-    from scipy.linalg import schur
-
-    ns = abar.shape[0]
-    dist = np.sort(np.abs(np.linalg.eigvals(abar) - eig))
-    if not (dist[2] > 0 and dist[1] <= ISOLATION_RATIO * dist[2]):
-        raise RuntimeError(f"no isolated marginal eigenvalue pair at {eig} (distances "
-                           f"{dist[:3].tolist()}); unexpected model structure")
-    cut = np.sqrt(max(dist[1], 1e-300) * dist[2])
-    _, z, sdim = schur(abar, output="real",
-                       sort=lambda re, im: abs(complex(re, im) - eig) <= cut)
-    if sdim != 2:
-        raise RuntimeError(f"marginal invariant subspace has dimension {sdim}, expected 2")
-    u = z[:, :2]
-    scale = np.linalg.norm(cbar) * np.linalg.norm(u)
-    if np.linalg.norm(cbar @ u) > obs_rtol * scale:
-        raise RuntimeError("marginal subspace is observable from the decoupled output; "
-                           "unexpected model structure")
-    m = abar - eig * np.eye(ns)
-    _, _, vt = np.linalg.svd(m @ u)
-    v1 = u @ vt[-1]
-    if abs(v1[head]) < 1e-12 * np.linalg.norm(v1):
-        raise RuntimeError("marginal mode does not move the head; unexpected model structure")
-    v1 = v1 / v1[head]
-    if np.linalg.norm(m @ v1) > CHAIN_RTOL * np.linalg.norm(abar) * np.linalg.norm(v1):
-        raise RuntimeError("no exact marginal eigenvector; unexpected model structure")
-    if np.max(np.abs(v1[n_masses:])) > 1e-9 * np.max(np.abs(v1)):
-        raise RuntimeError("marginal eigenvector has velocities; unexpected model structure")
-    w = u - np.outer(v1, u[head])
-    v2 = w[:, np.argmax(np.linalg.norm(w, axis=0))]
-    # coordinates of m v2 in (v1, v2): m v2 = alpha v1 + beta v2
-    coef = np.linalg.lstsq(np.column_stack([v1, v2]), m @ v2, rcond=None)[0]
-    if abs(coef[0]) < 1e-300:
-        raise RuntimeError("marginal pair is not coupled; unexpected model structure")
-    v2 = v2 * (unit / coef[0])
-    return v1, v2
-
-
-def kalman_split(abar, v1, v2):
-    """``T = [T_o, v1, v2]``, its inverse and ``n_o``: span(v1, v2) is Ā-invariant."""
-    ns = abar.shape[0]
-    q, _ = np.linalg.qr(np.column_stack([v1, v2]), mode="complete")
-    t = np.column_stack([q[:, 2:], v1, v2])
-    return t, np.linalg.inv(t), ns - 2
-
-
-def leak_target(omega: float, zeta: float) -> np.ndarray:
-    """Continuous leak block ``[[0, 1], [-ω², -2ζω]]`` that replaces ``[[0, 1], [0, 0]]``."""
-    return np.array([[0.0, 1.0], [-omega**2, -2.0 * zeta * omega]])
-
-
-def raised_damping(poles, min_damping: float) -> np.ndarray:
-    """Poles with damping ratio raised to ``min_damping`` at the same |s|."""
-    out = []
-    for p in np.asarray(poles, dtype=complex):
-        w = abs(p)
-        z = -p.real / w if w > 0 else 1.0
-        if p.imag == 0 or z >= min_damping:
-            out.append(p)
-            continue
-        z = min_damping
-        out.append(complex(-z * w, np.sign(p.imag) * w * np.sqrt(1 - z * z)))
-    return np.array(out)
-
+__all__ = ["UnknownInputObserver"]
 
 class UnknownInputObserver(ForceEstimator):
     """Unknown-input observer with feedthrough and a documented leak at s = 0.
@@ -251,6 +168,12 @@ class UnknownInputObserver(ForceEstimator):
         open-loop observable poles with damping raised to ``min_damping``.
     min_damping : float
         See ``poles`` (default 0.7).
+    unknown_start : bool
+        The record may start mid-run (default True): estimate the switch-on
+        state along the marginal pair by causal least squares
+        (:func:`estimators._decoupling.startup_correction`). ``False``
+        starts the observer at the F0 equilibrium and leaves the switch-on
+        error to the leak (4.5 s time constant at the default corner).
 
     Attributes
     ----------
@@ -260,6 +183,9 @@ class UnknownInputObserver(ForceEstimator):
         All 2N closed-loop observer poles (observable part, then the leak pair).
     chain_ : ndarray, shape (2N, 2)
         The Jordan chain (v1, v2) of the double invariant zero at s = 0.
+    lead_alpha_ : float
+        Coefficient of the anti-alias lag compensation applied to the
+        accelerations (:mod:`estimators._lag`); 0 without a sensor.
     """
 
     tags = {
@@ -267,20 +193,24 @@ class UnknownInputObserver(ForceEstimator):
         "uses_prior": True,
         "needs_training": False,
         "stochastic": False,
+        "uses_sensor": True,
         "reference": "Darouach, Zasadzinski & Xu 1994 (IEEE TAC 39(3)); feedthrough decoupling",
     }
 
     def __init__(self, corner=0.05, leak_damping=BUTTERWORTH_DAMPING, poles=None,
-                 min_damping=0.7):
+                 min_damping=0.7, unknown_start=True):
         self.corner = corner
         self.leak_damping = leak_damping
         self.poles = poles
         self.min_damping = min_damping
+        self.unknown_start = unknown_start
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
         corner = check.below_nyquist("corner", check.non_negative("corner", self.corner), dt)
         zeta = check.positive("leak_damping", self.leak_damping)
+        if not isinstance(self.unknown_start, (bool, np.bool_)):
+            raise ValueError(f"unknown_start must be True or False, got {self.unknown_start!r}")
         a, b, c, d = model.matrices()
         n = model.n
         abar, e, pi, cbar = decoupled_system(a, b, c, d)
@@ -312,10 +242,17 @@ class UnknownInputObserver(ForceEstimator):
         self.poles_ = poles
         self.chain_ = np.column_stack([v1, v2])
         self.system_ = (f, g)
+        self.lead_alpha_ = lead_alpha(sensor, dt)
 
     def _estimate(self, acc: np.ndarray, static_force: float) -> Estimate:
         f, g = self.system_
         h, j = force_readout(self.model_)
         filt = LinearFilter.from_continuous(f, g, h, j, self.dt_)
-        out, states = filt.run(acc, states=True)
-        return Estimate(force=static_force + out[:, 0], states=states)
+        out, states = filt.run(compensate(acc, self.lead_alpha_), states=True)
+        p = out[:, 0]
+        if self.unknown_start and self.corner > 0:
+            from scipy.linalg import expm
+
+            resp = startup_responses(expm(f * self.dt_), h, self.chain_, acc.shape[0], self.dt_)
+            p = startup_correction(p, resp)
+        return Estimate(force=static_force + p, states=states)
