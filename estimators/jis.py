@@ -32,8 +32,9 @@ filter of the decoupled system (p eliminated through the feedthrough, see
 tests check that this equals the recursion run from P⁻ = 0 (~2.5·10⁴ steps)
 when ``process_noise = 0``.
 The time-varying transient from a known initial state is not reproduced; it
-is over within the run-in. ``Estimate.variance`` is the converged model-based
-P^d (N²): it does not include the regularisation bias below.
+is over within the run-in (the unknown start is handled below).
+``Estimate.variance`` is the converged model-based P^d (N²): it does not
+include the regularisation bias below.
 
 Regularisation of the marginal mode
 -----------------------------------
@@ -58,9 +59,39 @@ The price is the same: the force below the corner is lost (a second-order
 high-pass of the dynamic force at ``corner``, default 0.05 Hz, with its
 ``2 ζ_c f_c / f`` phase tail); the mean comes from F0.
 
-Noise model: R = ``acc_noise_std``² I (the accelerometer noise, 0.05 m/s² by
-default as in the plant); Q = ``process_noise``² dt on each mass's velocity
-(white unmodelled accelerations; default 0: the nominal model is exact).
+Noise model: R = ``acc_noise_std``² I if given, else the sensor's data sheet
+(:func:`estimators._sensor.noise_variance`; 0.05 m/s² without a sensor); Q =
+``process_noise``² dt on each mass's velocity (white unmodelled
+accelerations; default 0: the nominal model is exact).
+
+Unknown start: as :mod:`estimators.uio` (same corner, same least-squares
+estimate of the switch-on state along (v1, v2),
+:func:`estimators._decoupling.startup_correction`, on the steady-state
+filter's own response; the measured trade-off of the corner is in
+:mod:`estimators.uio`).
+
+The sensor: why the anti-alias filter is *not* in the model
+-----------------------------------------------------------
+The sound Kalman-family design would carry the filter's states (4 per
+channel) in the model, exactly discretised. Then D = 0 and the formulation
+with direct feedthrough (Automatica 43(5)) no longer applies; the
+no-feedthrough one (Gillijns & De Moor, Automatica 43(1) 111-116, 2007)
+estimates ``p_{k-1}`` from ``y_k`` and needs the system to be strongly
+detectable for a one-step delay. It is not: the ZOH-sampled chain force ->
+logged head acceleration has relative degree 4 in continuous time, and its
+sampling zero sits at z = -3.88 (1 kHz, default sensor; -3.89 on
+``en50318-2mass``), outside the unit circle. Measured with the augmented
+model: the decoupled system keeps that mode (observable only to 4e-6 through
+the other channel), the gain recursion needs 2.3e3 steps on ``seed`` and does
+not converge in 2e5 on ``benchmark-3mass``, and the resulting filter scores
+a dynamic NRMSE of 16 with a force variance of 1.7e6 N² (``seed``,
+``synthetic_training`` seed 1). A longer delay (fixed-lag input estimation)
+would avoid the zero but is a different estimator. So this estimator keeps
+the feedthrough model and, with a ``sensor``, applies the documented lag
+compensation of :mod:`estimators._lag` to the accelerations (a first-order
+lead of the filter's 1.66 ms group delay): an approximation of the filter,
+not a model of it. Measured on ``synthetic_training`` seed 1 through the
+default sensor: dynamic NRMSE 0.11 -> 0.05-0.06 on all three presets.
 
 Assumptions and known failure modes
 -----------------------------------
@@ -71,6 +102,8 @@ Assumptions and known failure modes
 - The variance output assumes the model and the noise levels are right.
 - A constant accelerometer bias becomes a constant force offset through the
   leak (as in :mod:`estimators.uio`; measured 3-8 N for 0.01 m/s²).
+- The anti-alias filter is approximated by a lead, not modelled (above);
+  its residual is 3.5 % of the force at 20 Hz.
 """
 
 from __future__ import annotations
@@ -82,15 +115,21 @@ from plant import Pantograph
 from plant.sensors import Accelerometer
 
 from . import _validate as check
-from ._lti import LinearFilter, zoh
-from .base import Estimate, ForceEstimator, TrainingData
-from .uio import (
+from ._decoupling import (
     BUTTERWORTH_DAMPING,
     decoupled_system,
     kalman_split,
     leak_target,
     marginal_chain,
+    startup_correction,
+    startup_responses,
 )
+from ._lag import compensate, lead_alpha
+from ._lti import LinearFilter, zoh
+from ._sensor import noise_variance
+from .base import Estimate, ForceEstimator, TrainingData
+
+__all__ = ["JointInputStateEstimator", "gdm_steady_state", "decoupled_riccati"]
 
 
 def gdm_steady_state(phi, gam, c, d, q, r, *, p0=None, tol: float = 1e-11,
@@ -178,12 +217,19 @@ class JointInputStateEstimator(ForceEstimator):
         Default 0.05 Hz.
     leak_damping : float
         Damping ratio of the leak pair (default 1/√2).
-    acc_noise_std : float
+    acc_noise_std : float or None
         Accelerometer white-noise std assumed by the filter, both channels
         (m/s², > 0; the same parameter as in ``akf`` and ``gplfm``).
+        ``None`` (default): R from the sensor's data sheet given to ``fit``
+        (:func:`estimators._sensor.noise_variance`: noise and quantisation),
+        0.05 m/s² without one; a value overrides the data sheet.
     process_noise : float
         RMS of white unmodelled accelerations on each mass (m/s² per √Hz
         scale: Q = q² dt on the velocities; default 0).
+    unknown_start : bool
+        The record may start mid-run (default True): least-squares estimate
+        of the switch-on state along the marginal pair
+        (:func:`estimators._decoupling.startup_correction`), as in ``uio``.
 
     Attributes
     ----------
@@ -195,6 +241,11 @@ class JointInputStateEstimator(ForceEstimator):
         Converged model-based variance of the force estimate (N²).
     n_iter_ : int
         Steps of the gain recursion until convergence.
+    chain_ : ndarray, shape (2N, 2)
+        The marginal pair (v1, v2) of the sampled decoupled model.
+    lead_alpha_ : float
+        Coefficient of the anti-alias lag compensation (:mod:`estimators._lag`);
+        0 without a sensor.
     """
 
     tags = {
@@ -202,22 +253,27 @@ class JointInputStateEstimator(ForceEstimator):
         "uses_prior": True,
         "needs_training": False,
         "stochastic": False,
+        "uses_sensor": True,
         "reference": "Gillijns & De Moor 2007, Automatica 43(5) 934-937",
     }
 
-    def __init__(self, corner=0.05, leak_damping=BUTTERWORTH_DAMPING, acc_noise_std=0.05,
-                 process_noise=0.0):
+    def __init__(self, corner=0.05, leak_damping=BUTTERWORTH_DAMPING, acc_noise_std=None,
+                 process_noise=0.0, unknown_start=True):
         self.corner = corner
         self.leak_damping = leak_damping
         self.acc_noise_std = acc_noise_std
         self.process_noise = process_noise
+        self.unknown_start = unknown_start
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
         corner = check.below_nyquist("corner", check.positive("corner", self.corner), dt)
         zeta = check.positive("leak_damping", self.leak_damping)
-        sigma = check.positive("acc_noise_std", self.acc_noise_std)
+        sigma = (None if self.acc_noise_std is None
+                 else check.positive("acc_noise_std", self.acc_noise_std))
         qn = check.non_negative("process_noise", self.process_noise)
+        if not isinstance(self.unknown_start, (bool, np.bool_)):
+            raise ValueError(f"unknown_start must be True or False, got {self.unknown_start!r}")
         a, b, c, d = model.matrices()
         n, ns = model.n, a.shape[0]
         phi, gam = zoh(a, b, dt)
@@ -231,7 +287,10 @@ class JointInputStateEstimator(ForceEstimator):
         phi_r = phi - t[:, no:] @ (marginal - target) @ tinv[no:, :]
         q = np.zeros((ns, ns))
         q[n:, n:] = qn**2 * dt * np.eye(n)
-        r = sigma**2 * np.eye(c.shape[0])
+        # R: acc_noise_std if given, else the data sheet's noise (white + quantisation;
+        # 0.05 m/s² without a sensor), as in akf and gplfm
+        r = (np.diag(noise_variance(sensor, c.shape[0])) if sigma is None
+             else sigma**2 * np.eye(c.shape[0]))
         try:
             p0 = decoupled_riccati(phi_r, gam, c, d, q, r)
         except (ValueError, np.linalg.LinAlgError):
@@ -247,13 +306,19 @@ class JointInputStateEstimator(ForceEstimator):
         self.state_gain_ = k_gain
         self.force_variance_ = float(p_d[0, 0])
         self.n_iter_ = n_iter
+        self.chain_ = np.column_stack([v1, v2])
+        self.lead_alpha_ = lead_alpha(sensor, dt)
         self.system_ = (f, ell, np.vstack([-m_gain @ c, np.eye(ns) - kp @ c]),
                         np.vstack([m_gain, kp]))
 
     def _estimate(self, acc: np.ndarray, static_force: float) -> Estimate:
         f, ell, h, j = self.system_
         filt = LinearFilter.from_discrete(f, ell, np.zeros_like(ell), h, j)
-        out = filt.run(acc)
+        out = filt.run(compensate(acc, self.lead_alpha_))
+        p = out[:, 0]
+        if self.unknown_start:
+            p = startup_correction(p, startup_responses(f, h[:1], self.chain_, acc.shape[0],
+                                                        self.dt_))
         n = acc.shape[0]
-        return Estimate(force=static_force + out[:, 0], states=out[:, 1:],
+        return Estimate(force=static_force + p, states=out[:, 1:],
                         variance=np.full(n, self.force_variance_))

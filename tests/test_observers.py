@@ -26,11 +26,13 @@ from hypothesis.extra.numpy import arrays
 
 from estimators import luenberger_pso as lp
 from estimators import registry
+from estimators._decoupling import decoupled_system, marginal_chain
+from estimators._lti import zoh
 from estimators.checks import spy_training
-from estimators.jis import JointInputStateEstimator, zoh
+from estimators.jis import JointInputStateEstimator
 from estimators.luenberger_pso import LuenbergerPSO
 from estimators.training import synthetic_training
-from estimators.uio import UnknownInputObserver, decoupled_system, marginal_chain
+from estimators.uio import UnknownInputObserver
 from plant import Pantograph
 
 PRESETS = ["seed", "benchmark-3mass", "en50318-2mass"]
@@ -311,7 +313,7 @@ def test_sampled_model_keeps_one_zero_at_one(models, name):
 @pytest.mark.parametrize("name", PRESETS)
 def test_marginal_pair_isolated_at_coarse_sample_times(models, name):
     """The sampled pair (1 and 1 - O(dt²)) is found at 2, 5 and 10 ms, with its chain."""
-    from estimators.uio import ISOLATION_RATIO
+    from estimators._decoupling import ISOLATION_RATIO
 
     model = models[name]
     a, b, c, d = model.matrices()
@@ -424,7 +426,7 @@ def test_jis_riccati_start_equals_plain_recursion(models, jis_fitted):
     from scipy.linalg import expm
 
     from estimators import jis
-    from estimators.uio import kalman_split, leak_target
+    from estimators._decoupling import kalman_split, leak_target
 
     model, est = models["en50318-2mass"], jis_fitted["en50318-2mass"]
     a, b, c, d = model.matrices()
@@ -434,7 +436,7 @@ def test_jis_riccati_start_equals_plain_recursion(models, jis_fitted):
     t, tinv, no = kalman_split(atil, v1, v2)
     target = expm(leak_target(2 * np.pi * est.corner, est.leak_damping) * DT)
     phi_r = phi - t[:, no:] @ ((tinv @ atil @ t)[no:, no:] - target) @ tinv[no:, :]
-    r = est.acc_noise_std**2 * np.eye(2)
+    r = 0.05**2 * np.eye(2)  # acc_noise_std=None without a sensor: 0.05 m/s²
     m_gain, k_gain, p_d, n_iter = jis.gdm_steady_state(phi_r, gam, c, d, np.zeros((4, 4)), r)
     assert n_iter > 1000 and est.n_iter_ < 10
     np.testing.assert_allclose(est.input_gain_, m_gain, rtol=1e-8)
@@ -456,8 +458,9 @@ def test_jis_noise_parameter_is_acc_noise_std_as_in_the_kalman_estimators(models
     from estimators.akf import AugmentedKalmanFilter
     from estimators.gplfm import GaussianProcessLatentForce
 
-    for cls in (JointInputStateEstimator, AugmentedKalmanFilter, GaussianProcessLatentForce):
-        assert cls().get_params()["acc_noise_std"] == 0.05
+    for cls in (JointInputStateEstimator, AugmentedKalmanFilter):
+        assert cls().get_params()["acc_noise_std"] is None  # None: the sensor's data sheet
+    assert "acc_noise_std" in GaussianProcessLatentForce().get_params()
     with pytest.raises(ValueError, match="no parameter 'noise_rms'"):
         JointInputStateEstimator().set_params(noise_rms=0.1)
     with pytest.raises(ValueError, match="acc_noise_std"):
