@@ -77,6 +77,37 @@ does fit the training records better (training cost 0.5-1.0 N against
 ``en50318-2mass``; the default stays at 0.05 Hz (the conformance thresholds
 are measured with it), the choice is open.
 
+Re-tuned on mid-run records through the sensor
+-----------------------------------------------
+The training record now starts in motion (5 s warm-up, see
+:mod:`estimators.training`) and is measured through the ``sensor`` given to
+``fit``, so the objective punishes poles too slow to forget the unknown
+initial state. With the default sensor and ``random_state = 0`` the tuned
+poles (natural frequency Hz / damping) are: ``seed`` 0.35/0.08 (pair),
+0.12/0.59 (pair), 0.14/1 and 2.77/1 (reals); ``benchmark-3mass`` 0.20/0.29,
+0.37/0.48 (pairs), 2.81 and 0.27 (reals); ``en50318-2mass`` 0.10/0.29
+(pair), 11.0 and 11.0 (reals). None is on the ``freq_range`` box edge any
+more (before, 5 of 6 sat on 0.05 Hz: the search box, not the PSO, chose
+them), so the box stays. Fit time 9-19 s (30 x 40).
+
+PSO against hand-placed poles, on held-out records
+(``synthetic_training`` seeds 100-102 through the default sensor, never
+tuned on; dynamic NRMSE after 2 s): PSO 0.122 / 0.253 / 0.068 (``seed`` /
+``benchmark-3mass`` / ``en50318-2mass``); a Butterworth pattern of 2N poles
+at the bandwidth best on the tuning seeds 0-2 (1-50 Hz tried; 3, 5 and
+3 Hz) scores 0.69 / 1.07 / 0.94 -- no better than the trivial P̂ = F0.
+PSO does beat the hand-placed poles: the useful pole sets are far from a
+pattern (slow lightly damped pairs next to the model's zeros plus fast
+reals).
+
+The sensor
+----------
+The readout ``D⁺ (y - C x̂)`` needs the feedthrough that the anti-alias
+filter removes, so the filter is not put into the model; with a ``sensor``
+the accelerations are lag-compensated (:mod:`estimators._lag`, first-order
+lead of the filter's 1.66 ms group delay) before the observer, in ``fit``'s
+objective and in ``estimate`` alike.
+
 Placement and verification
 --------------------------
 (:mod:`estimators._lti`, shared with ``uio``.) ``L = place(Aᵀ, Cᵀ, p)ᵀ`` by
@@ -133,6 +164,7 @@ from plant.sensors import Accelerometer
 
 from . import _pso
 from . import _validate as check
+from ._lag import compensate, lead_alpha
 from ._lti import LinearFilter, check_poles, force_readout, place_observer
 from .base import Estimate, ForceEstimator, TrainingData
 from .training import synthetic_training
@@ -209,7 +241,8 @@ class TrainingCost:
         self.model, self.dt, self.training, self._k0 = model, dt, training, k0
         self._a, _, self._c, _ = model.matrices()
         self._h, self._j = force_readout(model)
-        self._acc = np.asarray(training.acc, dtype=float)
+        # the estimator sees lag-compensated accelerations: so does its objective
+        self._acc = compensate(training.acc, lead_alpha(training.sensor, dt))
         truth = np.asarray(training.force, dtype=float)[k0:]
         self._truth = truth - truth.mean()
 
@@ -292,6 +325,9 @@ class LuenbergerPSO(ForceEstimator):
         ``fit``, and is NaN without one.
     nfev_ : int
         Objective evaluations spent.
+    lead_alpha_ : float
+        Coefficient of the anti-alias lag compensation applied to the
+        accelerations (:mod:`estimators._lag`); 0 without a sensor.
     """
 
     tags = {
@@ -299,6 +335,7 @@ class LuenbergerPSO(ForceEstimator):
         "uses_prior": True,
         "needs_training": True,
         "stochastic": True,
+        "uses_sensor": True,
         "reference": "Luenberger 1971 (IEEE TAC 16(6)); Kennedy & Eberhart 1995 (PSO)",
     }
 
@@ -325,21 +362,23 @@ class LuenbergerPSO(ForceEstimator):
                              f"({training.acc.shape[0]} in the record), got {self.run_in!r}")
         return k0
 
-    def _training(self, model: Pantograph, dt: float,
-                  training: TrainingData | None) -> TrainingData:
+    def _training(self, model: Pantograph, dt: float, training: TrainingData | None,
+                  sensor: Accelerometer | None) -> TrainingData:
         if training is not None:
             return training
         return synthetic_training(model, dt, seed=derived_seed(self.random_state,
-                                                               self._SEED_TAG))
+                                                               self._SEED_TAG), sensor=sensor)
 
     def tuning_problem(self, model: Pantograph, dt: float,
-                       training: TrainingData | None = None) -> TuningProblem:
+                       training: TrainingData | None = None,
+                       sensor: Accelerometer | None = None) -> TuningProblem:
         """The PSO objective ``fit`` minimises (for benchmarks and comparisons).
 
-        ``training=None`` gives the same synthetic record ``fit`` would use.
+        ``training=None`` gives the same synthetic record ``fit`` would use
+        (measured through ``sensor``).
         """
         _check_random_state(self.random_state)
-        training = self._training(model, dt, training)
+        training = self._training(model, dt, training, sensor)
         k0 = self._run_in_samples(dt, training)
         ns = 2 * model.n
         n_real = check.integer("n_real", self.n_real, 0)
@@ -355,6 +394,7 @@ class LuenbergerPSO(ForceEstimator):
         a, _, c, _ = model.matrices()
         if self.poles is not None:
             # no tuning: the PSO parameters are not used and no record is simulated
+            self.lead_alpha_ = lead_alpha(sensor, dt)
             self.poles_ = check_poles(self.poles, a.shape[0])
             self.gain_ = place_observer(a, c, self.poles_)
             self.history_ = np.array([])
@@ -366,11 +406,12 @@ class LuenbergerPSO(ForceEstimator):
             return
         check.integer("n_particles", self.n_particles, 2)
         check.integer("n_iter", self.n_iter, 1)
-        problem = self.tuning_problem(model, dt, training)
+        problem = self.tuning_problem(model, dt, training, sensor)
         res = _pso.minimize(problem.objective, problem.bounds, n_particles=self.n_particles,
                             n_iter=self.n_iter, random_state=self.random_state)
         if not np.isfinite(res.fun):
             raise RuntimeError("PSO found no placeable pole set; widen freq_range/damping_range")
+        self.lead_alpha_ = lead_alpha(sensor, dt)
         self.poles_ = poles_from_vector(res.x, problem.n_real)
         self.gain_ = place_observer(a, c, self.poles_)
         self.history_ = res.history
@@ -384,5 +425,5 @@ class LuenbergerPSO(ForceEstimator):
         return LinearFilter.from_continuous(a - self.gain_ @ c, self.gain_, h, j, self.dt_)
 
     def _estimate(self, acc: np.ndarray, static_force: float) -> Estimate:
-        out, states = self._filter().run(acc, states=True)
+        out, states = self._filter().run(compensate(acc, self.lead_alpha_), states=True)
         return Estimate(force=static_force + out[:, 0], states=states)
