@@ -3,7 +3,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: setup test test-slow validate bench lint clean
+.PHONY: setup test test-slow validate bench lint clean study-robustness study-speeds study-sensors
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -26,6 +26,17 @@ test-slow: setup
 
 validate: setup
 	$(VENV)/bin/pantobench validate en50318
+
+# Studies: the SQLite store, CSVs and HTML report in reports/<name>/ (resumable:
+# rerun after an interruption and only the missing tasks run).
+study-robustness: setup
+	$(VENV)/bin/pantobench study robustness
+
+study-speeds: setup
+	$(VENV)/bin/pantobench study speeds
+
+study-sensors: setup
+	$(VENV)/bin/pantobench study sensors
 
 bench: setup
 	$(PY) benchmarks/run.py

@@ -1,13 +1,16 @@
-"""The ``pantobench`` command line.
+"""The ``pantobench`` command line: ``validate``, ``simulate``, ``estimators list``, ``study``.
 
-Every failure of user input ends with a one-line ``error: ...`` on stderr and
-exit status 2, never a traceback.
+Bad input (:class:`plant._validate.InputError`, and argparse's own usage
+errors) ends with a one-line ``error: ...`` on stderr and exit status 2.
+Any other exception is a bug and keeps its traceback (exit status 1).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+
+from plant._validate import InputError
 
 
 def _cmd_estimators_list(args) -> int:
@@ -57,7 +60,7 @@ def _cmd_simulate(args) -> int:
 
     for flag, value in (("--out", args.out), ("--sensor-out", args.sensor_out)):
         if value and not value.lower().endswith((".csv", ".npz")):
-            raise ValueError(f"{flag} must end in .csv or .npz, got {value!r}")
+            raise InputError(f"{flag} must end in .csv or .npz, got {value!r}")
     cat = Catenary.preset(args.catenary)
     pan = Pantograph.preset(args.pantograph)
     record, data = simulate(cat, pan, args.speed, mode=args.mode, model=args.model,
@@ -94,6 +97,97 @@ def _save_sensor(data, path):
         fh, static_force=data.static_force, dt=data.dt, **cols))
 
 
+def _cmd_study(args) -> int:
+    from pathlib import Path
+
+    from . import config, runner
+
+    cfg = config.load(args.name, args.config, quick=args.quick, runs=args.runs, seed=args.seed,
+                      estimators=args.estimators)
+    if args.serial:
+        backend = runner.Backend("serial")
+    elif args.scheduler:
+        backend = runner.Backend("scheduler", address=args.scheduler)
+    else:
+        backend = runner.Backend("local", workers=args.workers, dashboard=args.dashboard)
+    out = Path(args.out) if args.out else Path("reports") / cfg.study
+    res = runner.run_study(cfg, out, backend, argv=list(sys.argv[1:] if args.argv is None
+                                                        else args.argv), quiet=args.quiet)
+    print(f"{cfg.study}: ran {res['ran']} tasks ({res['skipped']} already stored), "
+          f"{res['failed']} failed estimator rows, {res['wall_s']:.1f} s")
+    for path in [res["store"], *res["files"].values()]:
+        print(f"wrote {path}")
+    return 0
+
+
+def _labels(text: str) -> list[str]:
+    names = [t.strip() for t in text.split(",")]
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"estimators must be comma-separated labels, got {text!r}")
+    return names
+
+
+def _int(what: str):
+    def parse(text: str) -> int:
+        try:
+            return int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} must be an integer, got {text!r}") from None
+    return parse
+
+
+def _catenaries() -> list[str]:
+    from plant.catenary import PRESETS
+
+    return list(PRESETS)
+
+
+def _pantographs() -> list[str]:
+    from plant import preset_names
+
+    return preset_names()
+
+
+def _add_study(sub) -> None:
+    import estimators
+
+    from .config import available
+
+    st = sub.add_parser(
+        "study", help="run (or resume) a study into reports/NAME/",
+        description="Run a study declared in studies/configs/NAME.toml (or --config FILE) "
+        "into a SQLite store plus CSV and HTML report; rerun with the same arguments to "
+        "resume after an interruption.")
+    st.add_argument("name", metavar="NAME",
+                    help=f"study name; shipped: {', '.join(available())} (any name with --config)")
+    st.add_argument("--config", metavar="FILE", help="TOML file declaring the study "
+                    "(default studies/configs/NAME.toml)")
+    st.add_argument("--quick", action="store_true",
+                    help="the file's [quick] version: all estimators and speeds, few draws")
+    st.add_argument("--runs", type=_int("--runs"), metavar="N",
+                    help="random draws per (speed, uncertainty) cell, >= 1 (default: the file's)")
+    st.add_argument("--seed", type=_int("--seed"), metavar="N",
+                    help="entropy of the study's numpy SeedSequence, >= 0 (default: the file's, "
+                    "else fresh; recorded, and reused on resume)")
+    st.add_argument("--estimators", type=_labels, metavar="A,B",
+                    help="score only these labels of the configured estimators; registered: "
+                    f"{', '.join(estimators.names())}")
+    where = st.add_mutually_exclusive_group()
+    where.add_argument("--serial", action="store_true",
+                       help="run every task in this process (tests, debugging)")
+    where.add_argument("--workers", type=_int("--workers"), metavar="N",
+                       help="worker processes of the embedded Dask LocalCluster, >= 1 "
+                       "(default: the CPU count)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="address of a running Dask scheduler, e.g. tcp://host:8786 "
+                       "(connect timeout 5 s)")
+    st.add_argument("--dashboard", action="store_true",
+                    help="serve the Dask dashboard of the embedded cluster (port 8787)")
+    st.add_argument("--out", metavar="DIR", help="output folder (default reports/NAME)")
+    st.add_argument("--quiet", action="store_true", help="no progress bar")
+    st.set_defaults(func=_cmd_study, argv=None)
+
+
 def _speed(text: str) -> float:
     try:
         value = float(text)
@@ -111,21 +205,28 @@ def build_parser() -> argparse.ArgumentParser:
     en = val_sub.add_parser("en50318", help="EN 50318:2002 reference case")
     en.add_argument("--speed", type=_speed, nargs="+", default=[250.0, 300.0],
                     metavar="KMH", help="speeds in km/h (default 250 300)")
-    en.add_argument("--model", choices=["modal", "fe"], default="modal")
-    en.add_argument("--dt", type=float, default=1.0e-3, help="time step (s)")
+    en.add_argument("--model", choices=["modal", "fe"], default="modal",
+                    help="catenary solver: modal (fast, default) or fe (the FE oracle)")
+    en.add_argument("--dt", type=float, default=1.0e-3, help="time step in s (default 0.001)")
     en.add_argument("--json", metavar="PATH", help="write the results as JSON")
     en.set_defaults(func=_cmd_validate)
 
     sim = sub.add_parser("simulate", help="one coupled run and its EN 50317 statistics")
-    sim.add_argument("--catenary", default="en50318-2002")
-    sim.add_argument("--pantograph", default="en50318-2mass")
-    sim.add_argument("--speed", type=_speed, required=True, metavar="KMH")
-    sim.add_argument("--model", choices=["modal", "fe"], default="modal")
+    sim.add_argument("--catenary", default="en50318-2002", metavar="NAME",
+                     help=f"catenary preset, one of {', '.join(_catenaries())} "
+                     "(default en50318-2002)")
+    sim.add_argument("--pantograph", default="en50318-2mass", metavar="NAME",
+                     help=f"pantograph preset, one of {', '.join(_pantographs())} "
+                     "(default en50318-2mass)")
+    sim.add_argument("--speed", type=_speed, required=True, metavar="KMH",
+                     help="train speed in km/h")
+    sim.add_argument("--model", choices=["modal", "fe"], default="modal",
+                     help="catenary solver: modal (fast, default) or fe (the FE oracle)")
     sim.add_argument("--mode", choices=["replay", "coupled"], default="coupled",
                      help="coupled: this pantograph runs under the catenary; replay: the "
                      "EN 50318 reference pantograph's force drives it")
-    sim.add_argument("--dt", type=float, default=1.0e-3, help="time step (s)")
-    sim.add_argument("--seed", type=int, default=0, help="sensor noise seed")
+    sim.add_argument("--dt", type=float, default=1.0e-3, help="time step in s (default 0.001)")
+    sim.add_argument("--seed", type=int, default=0, help="sensor noise seed (integer, default 0)")
     sim.add_argument("--out", metavar="FILE", help="write the run record (.csv or .npz)")
     sim.add_argument("--sensor-out", metavar="FILE",
                      help="write the measured accelerations and true force (.csv or .npz)")
@@ -135,6 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     est_sub = est.add_subparsers(dest="estimators_command", required=True)
     est_sub.add_parser("list", help="list registered estimators").set_defaults(
         func=_cmd_estimators_list)
+    _add_study(sub)
     return parser
 
 
@@ -151,9 +253,11 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse already printed a one-line usage error
         return int(exc.code or 0) and 2
+    if argv is not None and getattr(args, "argv", 0) is None:
+        args.argv = list(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, TypeError, FileNotFoundError, KeyError) as exc:
+    except InputError as exc:  # bad input only: anything else is a bug with a traceback
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"error: {msg}", file=sys.stderr)
         return 2

@@ -272,7 +272,7 @@ def _scores(data, est) -> dict:
         raise NonFiniteEstimate(f"estimate has shape {force.shape}, expected {data.force.shape}")
     bad = ~np.isfinite(force)
     if bad.any():
-        raise NonFiniteEstimate(f"non-finite force {force[bad][0]!r} at sample "
+        raise NonFiniteEstimate(f"non-finite force {float(force[bad][0])!r} at sample "
                                 f"{int(np.flatnonzero(bad)[0])} of {force.size}")
     win = data.in_window
     e = errors(data.force, force, data.dt, window=win)
