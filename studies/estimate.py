@@ -1,0 +1,650 @@
+"""``pantobench estimate``: the contact force from a user's own acceleration recording.
+
+The command reads a recording (:func:`studies.userfiles.read_recording`), a
+pantograph (preset or TOML, :func:`studies.userfiles.resolve_pantograph`),
+optionally a sensor data sheet (:func:`studies.userfiles.load_sensor`) and a
+prior on the mean force; fits every requested estimator once on the nominal
+pantograph; runs it over the record in overlapping chunks
+(:func:`estimate_chunked`); and writes to one folder, atomically:
+
+* ``force.csv``: ``t_s`` and per estimator ``P_<name>_N`` (and
+  ``var_<name>_N2`` where the estimator gives a posterior variance);
+* ``statistics.csv``: the EN 50317 statistics of each estimate after the
+  20 Hz low-pass (:func:`estimators.scoring.statistics`) over the whole
+  record or ``--start``/``--stop``, with the prior used;
+* ``index.html``: a self-contained report (:func:`render_report`).
+
+Every input is validated before the output folder is created, so bad input
+(one-line :class:`plant._validate.InputError`) leaves nothing behind.
+
+Chunking. Estimators keep no state between ``estimate`` calls and converge
+from an unknown start, so a long record is cut into chunks of ``chunk_s``
+seconds, each run with ``overlap_s`` seconds of the preceding record as a
+warm-up that is discarded (offline estimators, the smoothers, also get
+``overlap_s`` seconds after the chunk, since their backward pass starts from
+an unknown end in the same way). Memory is bounded by
+``(chunk_s + 2 overlap_s) / dt`` samples times the estimator's states times 8
+bytes instead of the whole record's. With the default 30 s overlap the
+chunked force equals the one-shot force to about 0.02 N on the built-in
+estimators (their slowest modes are the 0.05 Hz drift corners, which forget
+a wrong start as ``exp(-2π 0.05 t)``); ``tests/test_estimate_chunks.py``
+checks it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from plant._validate import InputError
+
+from . import userfiles
+
+DEFAULT_OUT = "reports/estimate"
+#: Chunk length and warm-up overlap of :func:`estimate_chunked` (s).
+DEFAULT_CHUNK_S = 300.0
+DEFAULT_OVERLAP_S = 30.0
+#: EN 50367 mean-force target for AC lines, Fm = a v² + b (v in km/h, N).
+EN50367_AC = (0.00097, 70.0)
+#: Relative disagreement allowed between the sensor's rate and the data's.
+RATE_RTOL = 1e-3
+#: Shortest record accepted (s): estimators need about 2 s to converge.
+MIN_DURATION_S = 1.0
+#: A channel whose mean exceeds this (m/s²) probably still contains gravity.
+OFFSET_WARN_M_S2 = 1.0
+
+
+# ------------------------------------------------------------------ inputs
+@dataclass
+class Job:
+    """Validated inputs of one ``estimate`` run (nothing written yet)."""
+
+    recording: userfiles.Recording
+    pantograph: object
+    pantograph_source: str
+    sensor: object
+    sensor_source: str | None
+    prior_force: float
+    prior_source: str
+    names: list
+    window: np.ndarray
+    window_s: tuple
+    out: Path
+    chunk_s: float = DEFAULT_CHUNK_S
+    overlap_s: float = DEFAULT_OVERLAP_S
+    notes: list = field(default_factory=list)
+
+    @property
+    def dt(self) -> float:
+        """Sample time the estimators are fitted for (s)."""
+        return self.sensor.dt if self.sensor is not None else self.recording.dt
+
+
+def prior_force(pantograph, force: float | None = None, curve: str | None = None,
+                speed_kmh: float | None = None) -> tuple[float, str]:
+    """The prior mean contact force handed to the estimators, and where it comes from.
+
+    Parameters
+    ----------
+    pantograph : plant.Pantograph
+        Its ``static_force`` is the default.
+    force : float, optional
+        An explicit prior (N).
+    curve : {"en50367-ac"}, optional
+        EN 50367 AC target ``Fm = 0.00097 v² + 70`` N at ``speed_kmh``.
+    speed_kmh : float, optional
+        Train speed (km/h); only with ``curve``.
+
+    Returns
+    -------
+    (float, str)
+    """
+    if force is not None and curve is not None:
+        raise InputError("give --prior-force or --prior, not both")
+    if speed_kmh is not None and curve is None:
+        raise InputError("--speed is only used with --prior en50367-ac")
+    if force is not None:
+        if not np.isfinite(force):
+            raise InputError(f"--prior-force must be a finite number of N, got {force!r}")
+        return float(force), "--prior-force"
+    if curve is not None:
+        if curve != "en50367-ac":
+            raise InputError(f"unknown --prior {curve!r} (known: en50367-ac)")
+        if speed_kmh is None or not (np.isfinite(speed_kmh) and speed_kmh > 0):
+            raise InputError(f"--prior en50367-ac needs --speed KMH > 0, got {speed_kmh!r}")
+        a, b = EN50367_AC
+        return a * speed_kmh**2 + b, f"EN 50367 AC: {a:g} v² + {b:g} N at {speed_kmh:g} km/h"
+    return pantograph.static_force, f"static_force of pantograph {pantograph.name!r}"
+
+
+def estimator_names(spec: str) -> list[str]:
+    """Registered estimator names from ``"a,b"`` or ``"all"`` (unknown names: InputError)."""
+    import estimators
+    from plant._validate import choice
+
+    if spec.strip() == "all":
+        return estimators.names()
+    names = [s.strip() for s in spec.split(",") if s.strip()]
+    if not names:
+        raise InputError("--estimators is empty; give names or 'all'")
+    for name in names:
+        choice("estimator", name, estimators.names())
+    return list(dict.fromkeys(names))
+
+
+def _sensor(path, recording) -> tuple[object, str | None]:
+    if path is None:
+        return None, None
+    sensor = userfiles.load_sensor(path)
+    if abs(sensor.rate_hz / recording.rate_hz - 1.0) > RATE_RTOL:
+        raise InputError(f"sensor rate {sensor.rate_hz:g} Hz ({path}) disagrees with the "
+                         f"data's {recording.rate_hz:.6g} Hz ({recording.path})")
+    return sensor, str(path)
+
+
+def _window(recording, start, stop) -> tuple[np.ndarray, tuple]:
+    t = recording.t
+    lo = t[0] if start is None else float(start)
+    hi = t[-1] if stop is None else float(stop)
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        raise InputError(f"--start {lo!r} must be before --stop {hi!r} (seconds)")
+    if lo > t[-1] or hi < t[0]:
+        raise InputError(f"--start/--stop {lo:g}..{hi:g} s lie outside the record "
+                         f"({t[0]:g} to {t[-1]:g} s)")
+    mask = (t >= lo) & (t <= hi)
+    if mask.sum() < 2:
+        raise InputError(f"--start/--stop {lo:g}..{hi:g} s select fewer than 2 samples")
+    return mask, (float(t[mask][0]), float(t[mask][-1]))
+
+
+def _out_dir(path) -> Path:
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {str(out)!r} exists and is not a folder")
+    return out
+
+
+def _positive(name: str, value: float) -> float:
+    if not (np.isfinite(value) and value > 0):
+        raise InputError(f"{name} must be a number > 0, got {value!r}")
+    return float(value)
+
+
+def prepare(args) -> Job:
+    """Validate every input of ``args`` (the parsed command line); writes nothing."""
+    chunk_s = _positive("--chunk", args.chunk)
+    overlap = args.overlap
+    if not (np.isfinite(overlap) and overlap >= 0):
+        raise InputError(f"--overlap must be a number >= 0, got {overlap!r}")
+    names = estimator_names(args.estimators)
+    rec = userfiles.read_recording(args.acc_file, userfiles.parse_columns(args.columns),
+                                   rate_hz=args.rate, g=args.g, fill=args.fill,
+                                   max_fill=args.max_fill)
+    if rec.n * rec.dt < MIN_DURATION_S:
+        raise InputError(f"{rec.path}: record is {rec.n * rec.dt:g} s long; need at least "
+                         f"{MIN_DURATION_S:g} s (estimators converge in about 2 s)")
+    pan = userfiles.resolve_pantograph(args.pantograph)
+    sensor, sensor_source = _sensor(args.sensor, rec)
+    force, source = prior_force(pan, args.prior_force, args.prior, args.speed)
+    window, window_s = _window(rec, args.start, args.stop)
+    job = Job(recording=rec, pantograph=pan, pantograph_source=str(args.pantograph),
+              sensor=sensor, sensor_source=sensor_source, prior_force=force,
+              prior_source=source, names=names, window=window, window_s=window_s,
+              out=_out_dir(args.out), chunk_s=chunk_s, overlap_s=float(overlap))
+    job.notes.extend(_offset_notes(rec))
+    return job
+
+
+def _offset_notes(rec) -> list[str]:
+    means = rec.acc.mean(axis=0)
+    return [f"warning: {role} channel mean is {m:.3g} m/s²: accelerations must be relative "
+            "to static equilibrium (gravity removed)"
+            for role, m in zip(("frame", "head"), means, strict=True)
+            if abs(m) > OFFSET_WARN_M_S2]
+
+
+# -------------------------------------------------------------- estimation
+@dataclass
+class EstimatorRun:
+    """One estimator's output on the record and what produced it."""
+
+    name: str
+    source: str
+    params: dict
+    tags: dict
+    force: np.ndarray
+    variance: np.ndarray | None
+    fit_s: float
+    estimate_s: float
+
+
+def _bounds(n: int, chunk: int) -> np.ndarray:
+    """Chunk edges: ``ceil(n / chunk)`` chunks of (nearly) equal length."""
+    count = max(1, int(np.ceil(n / chunk)))
+    return np.linspace(0, n, count + 1).round().astype(int)
+
+
+def estimate_chunked(est, acc: np.ndarray, static_force: float, chunk: int, overlap: int,
+                     lookahead: int = 0) -> tuple[np.ndarray, np.ndarray | None]:
+    """Run a fitted estimator over ``acc`` in overlapping chunks.
+
+    Parameters
+    ----------
+    est : estimators.ForceEstimator
+        Fitted.
+    acc : ndarray, shape (n, 2)
+        The whole record.
+    static_force : float
+        Prior mean force (N).
+    chunk : int
+        Samples kept from each call.
+    overlap : int
+        Samples before each chunk run as a discarded warm-up.
+    lookahead : int
+        Samples after each chunk run and discarded (offline estimators).
+
+    Returns
+    -------
+    force : ndarray, shape (n,)
+    variance : ndarray, shape (n,) or None
+    """
+    n = acc.shape[0]
+    force = np.empty(n)
+    variance = None
+    edges = _bounds(n, chunk)
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        lo, hi = max(0, a - overlap), min(n, b + lookahead)
+        out = est.estimate(acc[lo:hi], static_force)
+        force[a:b] = out.force[a - lo:b - lo]
+        if out.variance is not None:
+            if variance is None:
+                variance = np.empty(n)
+            variance[a:b] = out.variance[a - lo:b - lo]
+        del out  # the chunk's states: memory stays bounded by one chunk
+    return force, variance
+
+
+def run_estimator(name: str, job: Job) -> EstimatorRun:
+    """Fit estimator ``name`` on the job's pantograph and sensor and run it over the record."""
+    import estimators
+
+    cls = estimators.get(name)
+    est = cls()
+    t0 = time.perf_counter()
+    est.fit(job.pantograph, job.dt, sensor=job.sensor)
+    fit_s = time.perf_counter() - t0
+    tags = cls.all_tags()
+    overlap = int(round(job.overlap_s / job.dt))
+    t0 = time.perf_counter()
+    force, variance = estimate_chunked(est, job.recording.acc, job.prior_force,
+                                       chunk=max(2, int(round(job.chunk_s / job.dt))),
+                                       overlap=overlap,
+                                       lookahead=0 if tags["online"] else overlap)
+    return EstimatorRun(name=name, source=estimators.source(name), params=est.get_params(),
+                        tags=tags, force=force, variance=variance, fit_s=fit_s,
+                        estimate_s=time.perf_counter() - t0)
+
+
+# ------------------------------------------------------------------ outputs
+def force_table(t: np.ndarray, runs: list[EstimatorRun]):
+    """``force.csv`` as a DataFrame: ``t_s``, ``P_<name>_N`` and ``var_<name>_N2``."""
+    import pandas as pd
+
+    cols = {"t_s": t}
+    for r in runs:
+        cols[f"P_{r.name}_N"] = r.force
+        if r.variance is not None:
+            cols[f"var_{r.name}_N2"] = r.variance
+    return pd.DataFrame(cols)
+
+
+def statistics_table(runs: list[EstimatorRun], job: Job):
+    """``statistics.csv`` as a DataFrame: EN 50317 statistics of each estimate.
+
+    Numbers only (no timings), so the same inputs give the same file.
+    """
+    import pandas as pd
+
+    from estimators.scoring import statistics
+
+    rows = []
+    for r in runs:
+        st = statistics(r.force, job.dt, window=job.window).as_dict()
+        rows.append({"estimator": r.name, **{_stat_column(k): v for k, v in st.items()},
+                     "window_start_s": job.window_s[0], "window_stop_s": job.window_s[1],
+                     "prior_force_N": job.prior_force})
+    return pd.DataFrame(rows)
+
+
+def _stat_column(key: str) -> str:
+    return key if key in ("kurtosis", "loss_of_contact_pct") else f"{key}_N"
+
+
+def write_outputs(job: Job, runs: list[EstimatorRun], versions: dict) -> list[Path]:
+    """Write ``force.csv``, ``statistics.csv`` and ``index.html`` atomically into ``job.out``."""
+    from plant._io import atomic_write
+
+    stats = statistics_table(runs, job)
+    forces = force_table(job.recording.t, runs)
+    html = render_report(job, runs, stats, versions)
+    return [
+        atomic_write(job.out / "force.csv", lambda fh: forces.to_csv(fh, index=False),
+                     mode="w"),
+        atomic_write(job.out / "statistics.csv", lambda fh: stats.to_csv(fh, index=False),
+                     mode="w"),
+        atomic_write(job.out / "index.html", lambda fh: fh.write(html), mode="w"),
+    ]
+
+
+def versions() -> dict[str, str]:
+    """Versions of Python, pantobench and the numerical libraries, for the report."""
+    import platform
+    from importlib import metadata
+
+    out = {"python": platform.python_version()}
+    for dist in ("pantobench", "numpy", "scipy", "pandas", "matplotlib", "seaborn"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = "not installed"
+    return out
+
+
+# --------------------------------------------------------------- the command
+def _describe(job: Job) -> list[str]:
+    rec = job.recording
+    cols = ", ".join(f"{k}={v}" for k, v in rec.columns.items() if v is not None)
+    lines = [f"{rec.path}: {rec.n} samples at {rec.rate_hz:g} Hz "
+             f"({rec.n * rec.dt:g} s), units {rec.units}",
+             f"columns: {cols}" + (f" (guessed: {', '.join(rec.guessed)}; override with "
+                                   "--columns)" if rec.guessed else "")]
+    lines += rec.filled + job.notes
+    lines.append(f"pantograph: {job.pantograph.name} ({job.pantograph.n} masses, "
+                 f"F0 {job.pantograph.static_force:g} N)")
+    lines.append(f"sensor: {job.sensor_source}" if job.sensor is not None else
+                 "sensor: none given; estimators assume an ideal sampler (no anti-alias "
+                 "filter; noise from each estimator's own parameters)")
+    lines.append(f"prior mean force: {job.prior_force:.2f} N ({job.prior_source})")
+    return lines
+
+
+def run(args) -> int:
+    """Carry out ``pantobench estimate`` for parsed ``args``; returns the exit status."""
+    job = prepare(args)
+    for line in _describe(job):
+        print(line)
+    runs = []
+    for name in job.names:
+        runs.append(run_estimator(name, job))
+        r = runs[-1]
+        print(f"  {name:<16} fit {r.fit_s:7.2f} s   estimate {r.estimate_s:7.2f} s")
+    for path in write_outputs(job, runs, versions()):
+        print(f"wrote {path}")
+    return 0
+
+
+def _float(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``estimate`` subcommand to ``subparsers`` (``func=run``)."""
+    p = subparsers.add_parser(
+        "estimate", help="estimate the contact force from your own acceleration recording",
+        description="Estimate the contact force from a recording of the accelerations of the "
+        "two top masses (frame-side, head) with every requested estimator; writes force.csv, "
+        "statistics.csv and index.html.")
+    p.add_argument("acc_file", metavar="ACC_FILE",
+                   help="recording: .csv (header row) or .npz; .parquet only with pyarrow")
+    p.add_argument("--pantograph", required=True, metavar="NAME|FILE.toml",
+                   help="preset name or a TOML file with masses, stiffness, damping (frame to "
+                   "head), static_force")
+    p.add_argument("--sensor", metavar="FILE.toml",
+                   help="accelerometer data sheet (rate_hz, [antialias], noise_rms); without "
+                   "it the estimators assume an ideal sampler")
+    p.add_argument("--estimators", default="all", metavar="a,b|all",
+                   help="estimator names, comma-separated, or all (default)")
+    prior = p.add_mutually_exclusive_group()
+    prior.add_argument("--prior-force", type=_float, metavar="N",
+                       help="prior mean contact force (default: the pantograph's static_force)")
+    prior.add_argument("--prior", choices=["en50367-ac"],
+                       help="prior from the EN 50367 AC curve 0.00097 v² + 70 N (needs --speed)")
+    p.add_argument("--speed", type=_float, metavar="KMH", help="train speed for --prior")
+    p.add_argument("--columns", metavar="t=...,a_frame=...,a_head=...",
+                   help="column names of time, frame-side and head acceleration (default: "
+                   "guessed from common names)")
+    p.add_argument("--rate", type=_float, metavar="HZ",
+                   help="sample rate; required without a time column")
+    p.add_argument("--g", action="store_true", help="accelerations are in g (x 9.80665)")
+    p.add_argument("--fill", choices=userfiles.FILL_CHOICES, default="none",
+                   help="none: NaNs and time gaps are errors (default); interpolate: fill runs "
+                   "of up to --max-fill missing samples linearly, reported")
+    p.add_argument("--max-fill", type=int, default=userfiles.DEFAULT_MAX_FILL, metavar="N",
+                   help=f"longest run --fill interpolate fills (default "
+                   f"{userfiles.DEFAULT_MAX_FILL} samples)")
+    p.add_argument("--start", type=_float, metavar="S", help="statistics from this time (s)")
+    p.add_argument("--stop", type=_float, metavar="S", help="statistics up to this time (s)")
+    p.add_argument("--chunk", type=_float, default=DEFAULT_CHUNK_S, metavar="S",
+                   help=f"chunk length for long records (default {DEFAULT_CHUNK_S:g} s)")
+    p.add_argument("--overlap", type=_float, default=DEFAULT_OVERLAP_S, metavar="S",
+                   help=f"discarded warm-up before each chunk (default {DEFAULT_OVERLAP_S:g} s)")
+    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
+                   help=f"output folder (default {DEFAULT_OUT}/)")
+    p.set_defaults(func=run)
+    return p
+
+
+# ------------------------------------------------------------------ report
+#: Most points drawn per line in a whole-record figure (every k-th sample).
+PLOT_POINTS = 4000
+#: Length of the full-resolution zoom at the window's start (s).
+ZOOM_S = 5.0
+_DPI = 100
+
+
+def _png(fig) -> str:
+    """A matplotlib Figure as a ``data:image/png;base64`` URI (no timestamp: reproducible)."""
+    import base64
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=_DPI, metadata={"Software": None}, bbox_inches="tight")
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _figure(rows: int = 1, cols: int = 1, size=(9.0, 3.2)):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size)
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(rows, cols, squeeze=False)
+
+
+def filtered_forces(runs: list[EstimatorRun], dt: float) -> np.ndarray:
+    """The estimates after the 20 Hz zero-phase low-pass, one column each, shape (n, k)."""
+    from estimators.scoring import lowpass
+
+    return lowpass(np.column_stack([r.force for r in runs]), dt)
+
+
+def disagreement(filtered: np.ndarray, window: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pairwise dynamic RMS differences (N, means removed) and correlations over the window.
+
+    With no truth, how far the estimators are apart is the evidence: two
+    methods built on different assumptions that agree to a few N are more
+    credible than one alone.
+    """
+    x = filtered[window]
+    x = x - x.mean(axis=0)
+    k = x.shape[1]
+    rms = np.zeros((k, k))
+    for i in range(k):
+        for j in range(i + 1, k):
+            rms[i, j] = rms[j, i] = float(np.sqrt(np.mean((x[:, i] - x[:, j]) ** 2)))
+    sd = x.std(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = (x.T @ x) / x.shape[0] / np.outer(sd, sd)
+    return rms, corr
+
+
+def _stride(n: int) -> int:
+    return max(1, int(np.ceil(n / PLOT_POINTS)))
+
+
+def _fig_series(t, filtered, names, window) -> str:
+    fig, ax = _figure(2, 1, (9.0, 6.0))
+    step = _stride(t.size)
+    zoom = window & (t <= t[window][0] + ZOOM_S)
+    for j, name in enumerate(names):
+        ax[0, 0].plot(t[::step], filtered[::step, j], lw=0.7, label=name)
+        ax[1, 0].plot(t[zoom], filtered[zoom, j], lw=0.9, label=name)
+    ax[0, 0].set_title(f"whole record (one sample in {step})" if step > 1 else "whole record")
+    ax[1, 0].set_title(f"first {ZOOM_S:g} s of the statistics window, every sample")
+    for a in ax[:, 0]:
+        a.set_xlabel("t (s)")
+        a.set_ylabel("P, 20 Hz low-pass (N)")
+        a.grid(alpha=0.3)
+    ax[0, 0].legend(fontsize=8, ncol=min(4, len(names)))
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _fig_histograms(filtered, names, window) -> str:
+    fig, ax = _figure(size=(9.0, 3.2))
+    x = filtered[window]
+    edges = np.histogram_bin_edges(x, bins=60)
+    for j, name in enumerate(names):
+        ax[0, 0].hist(x[:, j], bins=edges, density=True, histtype="step", lw=1.2, label=name)
+    ax[0, 0].set_xlabel("P, 20 Hz low-pass (N)")
+    ax[0, 0].set_ylabel("density (1/N)")
+    ax[0, 0].legend(fontsize=8)
+    ax[0, 0].grid(alpha=0.3)
+    return _png(fig)
+
+
+def _fig_matrices(rms, corr, names) -> str | None:
+    if len(names) < 2:
+        return None
+    import seaborn as sns
+
+    fig, ax = _figure(1, 2, (11.0, 4.4))
+    sns.heatmap(rms, annot=True, fmt=".2f", xticklabels=names, yticklabels=names,
+                cmap="rocket_r", ax=ax[0, 0], cbar_kws={"label": "N"})
+    ax[0, 0].set_title("dynamic RMS difference (N)")
+    sns.heatmap(corr, annot=True, fmt=".3f", xticklabels=names, yticklabels=names,
+                cmap="vlag", vmin=-1, vmax=1, ax=ax[0, 1])
+    ax[0, 1].set_title("correlation")
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _fig_spread(t, filtered, names) -> str | None:
+    if len(names) < 2:
+        return None
+    fig, ax = _figure(2, 1, (9.0, 5.0))
+    step = _stride(t.size)
+    ts, x = t[::step], filtered[::step]
+    ax[0, 0].fill_between(ts, x.min(axis=1), x.max(axis=1), alpha=0.35, label="min–max")
+    ax[0, 0].plot(ts, np.median(x, axis=1), lw=0.8, color="k", label="median")
+    ax[0, 0].set_ylabel("P (N)")
+    ax[0, 0].legend(fontsize=8)
+    ax[1, 0].plot(ts, x.std(axis=1), lw=0.8)
+    ax[1, 0].set_ylabel("σ across estimators (N)")
+    for a in ax[:, 0]:
+        a.set_xlabel("t (s)")
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _styled(frame, uuid: str, digits: int = 2) -> str:
+    """A DataFrame as escaped Styler HTML (numbers rounded, no index; fixed ids: reproducible)."""
+    return (frame.style.set_uuid(uuid).format(precision=digits, escape="html")
+            .hide(axis="index").to_html())
+
+
+def _matrix_table(values, names, uuid: str, digits: int) -> str:
+    import pandas as pd
+
+    frame = pd.DataFrame(values, index=names, columns=names)
+    return (frame.style.set_uuid(uuid).format(precision=digits, escape="html")
+            .format_index(escape="html", axis=0).format_index(escape="html", axis=1).to_html())
+
+
+def _estimator_rows(runs: list[EstimatorRun]) -> list[dict]:
+    return [{"name": r.name, "source": r.source,
+             "kind": "online" if r.tags["online"] else "offline (smoother)",
+             "uses_sensor": r.tags["uses_sensor"], "reference": r.tags["reference"],
+             "params": ", ".join(f"{k}={v!r}" for k, v in r.params.items()),
+             "fit_s": f"{r.fit_s:.2f}", "estimate_s": f"{r.estimate_s:.2f}"} for r in runs]
+
+
+def _inputs(job: Job) -> dict:
+    rec, pan = job.recording, job.pantograph
+    sensor = job.sensor
+    return {
+        "recording": rec.path, "samples": rec.n, "rate_hz": f"{rec.rate_hz:g}",
+        "duration_s": f"{rec.n * rec.dt:g}", "units": rec.units,
+        "columns": ", ".join(f"{k} = {v}" for k, v in rec.columns.items() if v is not None),
+        "guessed": ", ".join(rec.guessed) or "none (all given)",
+        "filled": rec.filled or ["nothing"],
+        "pantograph": f"{pan.name} ({job.pantograph_source})",
+        "masses": pan.masses, "stiffness": pan.stiffness, "damping": pan.damping,
+        "static_force": pan.static_force,
+        "sensor": ("none: the estimators assume an ideal sampler" if sensor is None else
+                   f"{job.sensor_source}: {sensor.rate_hz:g} Hz, anti-alias "
+                   + (f"Butterworth order {sensor.aa_order} at {sensor.cutoff_hz:g} Hz"
+                      if sensor.aa_order else "none")
+                   + f", noise {sensor.noise_rms} m/s², quantisation {sensor.quantisation}"),
+        "prior": f"{job.prior_force:.2f} N ({job.prior_source})",
+        "window": f"{job.window_s[0]:g} to {job.window_s[1]:g} s",
+        "chunks": f"{job.chunk_s:g} s with {job.overlap_s:g} s overlap",
+    }
+
+
+def render_report(job: Job, runs: list[EstimatorRun], stats, versions: dict) -> str:
+    """The self-contained ``index.html``: tables, base64 figures, what produced them.
+
+    Parameters
+    ----------
+    job : Job
+        The validated inputs.
+    runs : list of EstimatorRun
+        One per estimator.
+    stats : pandas.DataFrame
+        :func:`statistics_table`.
+    versions : dict
+        :func:`versions`.
+
+    Returns
+    -------
+    str
+        HTML with no external reference (figures are ``data:`` URIs, CSS inline).
+    """
+    import jinja2
+
+    names = [r.name for r in runs]
+    t = job.recording.t
+    filtered = filtered_forces(runs, job.dt)
+    rms, corr = disagreement(filtered, job.window)
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),
+        autoescape=True, undefined=jinja2.StrictUndefined)
+    keep = [c for c in stats.columns if c != "prior_force_N"]
+    return env.get_template("estimate.html.j2").render(
+        inputs=_inputs(job), notes=job.notes, estimators=_estimator_rows(runs),
+        statistics=_styled(stats[keep], "stats"), versions=versions,
+        rms_table=_matrix_table(rms, names, "rms", 2) if len(names) > 1 else None,
+        corr_table=_matrix_table(corr, names, "corr", 3) if len(names) > 1 else None,
+        fig_series=_fig_series(t, filtered, names, job.window),
+        fig_hist=_fig_histograms(filtered, names, job.window),
+        fig_matrices=_fig_matrices(rms, corr, names),
+        fig_spread=_fig_spread(t, filtered, names))

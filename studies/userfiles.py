@@ -1,0 +1,553 @@
+"""A user's own inputs: pantograph and sensor TOML files, acceleration recordings.
+
+Everything here turns a file into a validated plant object or array, or
+raises one one-line :class:`plant._validate.InputError` that names the file
+and what is wrong with it (the CLI prints it as ``error: ...``, exit 2).
+
+* :func:`resolve_pantograph` — a preset name or a ``.toml`` file
+  (``masses``, ``stiffness``, ``damping`` frame to head, ``static_force``,
+  optional ``name`` and ``note``) → :class:`plant.Pantograph`.
+* :func:`load_sensor` — a data-sheet ``.toml`` (``rate_hz``, an
+  ``[antialias]`` table, ``noise_rms``, optional ``quantisation`` and
+  ``name``) → :class:`plant.sensors.Accelerometer`.
+* :func:`read_recording` — a CSV, NPZ (or Parquet, if ``pyarrow`` is
+  installed; it is not a project dependency) with a time column or a declared
+  rate and two acceleration channels (frame-side, then head) →
+  :class:`Recording` on a uniform time grid.
+
+Sampling rules of :func:`read_recording`: a time step is *uniform* when it is
+within :data:`UNIFORM_RTOL` of the sample time; a step of an integer number
+``k >= 2`` of sample times is a *gap* of ``k - 1`` missing samples; any other
+step (jitter, a repeated or decreasing time) is non-uniform sampling and
+always an error. NaN accelerations and gaps are errors naming the first
+offending sample, unless ``fill="interpolate"``: then runs of at most
+``max_fill`` consecutive missing samples are filled by linear interpolation
+between their neighbours (never at the ends of the record, never a longer
+run), and every filled run is reported in :attr:`Recording.filled`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from plant import Pantograph
+from plant._validate import InputError
+from plant.pantograph import preset_names
+from plant.sensors import Accelerometer
+
+#: Standard gravity (m/s²), the factor of ``g=True`` (``--g``).
+G = 9.80665
+#: A time step within this fraction of the sample time counts as uniform
+#: (time stamps printed to 1 µs at 1 kHz are exact to 0.05 %).
+UNIFORM_RTOL = 0.01
+#: Default longest run of missing samples ``fill="interpolate"`` fills.
+DEFAULT_MAX_FILL = 10
+#: Fill policies of :func:`read_recording`.
+FILL_CHOICES = ("none", "interpolate")
+#: Column names tried, in order and case-insensitively, for each role.
+COLUMN_GUESSES: dict[str, tuple[str, ...]] = {
+    "t": ("t", "time", "time_s", "t_s", "timestamp"),
+    "a_frame": ("a_frame", "acc_1", "acc_1_m_s2", "a1", "frame", "acc1", "acc[0]"),
+    "a_head": ("a_head", "acc_2", "acc_2_m_s2", "a2", "head", "acc2", "acc[1]"),
+}
+_PANTOGRAPH_REQUIRED = ("masses", "stiffness", "damping", "static_force")
+_PANTOGRAPH_OPTIONAL = ("name", "note")
+_SENSOR_REQUIRED = ("rate_hz", "antialias", "noise_rms")
+_SENSOR_OPTIONAL = ("quantisation", "name")
+_ANTIALIAS_KEYS = ("type", "order", "cutoff_hz")
+_ANTIALIAS_TYPES = ("butterworth", "none")
+
+
+# ------------------------------------------------------------------ TOML files
+def _closest(word: str, options) -> str:
+    close = difflib.get_close_matches(str(word), list(options), n=1, cutoff=0.5)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def _read_toml(path: Path, what: str) -> dict:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise InputError(f"{what} file {str(path)!r} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read {what} file {str(path)!r}: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{str(path)!r} is not valid TOML: {exc}") from None
+
+
+def _check_keys(table: dict, required, optional, where: str) -> None:
+    known = tuple(required) + tuple(optional)
+    for key in table:
+        if key not in known:
+            raise InputError(f"{where}: unknown key {key!r}{_closest(key, known)} "
+                             f"(valid: {', '.join(known)})")
+    for key in required:
+        if key not in table:
+            raise InputError(f"{where}: missing key {key!r} (required: {', '.join(required)})")
+
+
+def _numbers(value, key: str, where: str) -> tuple[float, ...]:
+    items = value if isinstance(value, list) else [value]
+    if not items or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in items):
+        raise InputError(f"{where}: {key} must be a number or a list of numbers, got {value!r}")
+    return tuple(float(v) for v in items)
+
+
+def _is_path(name_or_path: str) -> bool:
+    return str(name_or_path).lower().endswith(".toml") or "/" in str(name_or_path)
+
+
+def load_pantograph(path) -> Pantograph:
+    """Read a pantograph TOML file.
+
+    Parameters
+    ----------
+    path : str or Path
+        TOML file with ``masses``, ``stiffness`` and ``damping`` (lists from the
+        frame to the head, kg, N/m, N s/m; ``stiffness[0]``/``damping[0]`` link
+        the frame to the car), ``static_force`` (N) and optional ``name`` and
+        ``note`` strings.
+
+    Returns
+    -------
+    plant.Pantograph
+        Validated: positive finite masses, non-negative finite links (inner
+        stiffnesses > 0), equal lengths, at least 2 masses.
+    """
+    path = Path(path)
+    where = str(path)
+    table = _read_toml(path, "pantograph")
+    _check_keys(table, _PANTOGRAPH_REQUIRED, _PANTOGRAPH_OPTIONAL, where)
+    lists = {k: _numbers(table[k], k, where) for k in ("masses", "stiffness", "damping")}
+    if not isinstance(table["static_force"], (int, float)) or isinstance(
+            table["static_force"], bool):
+        raise InputError(f"{where}: static_force must be a number in N, "
+                         f"got {table['static_force']!r}")
+    for key in _PANTOGRAPH_OPTIONAL:
+        if key in table and not isinstance(table[key], str):
+            raise InputError(f"{where}: {key} must be a string, got {table[key]!r}")
+    try:
+        return Pantograph(**lists, static_force=float(table["static_force"]),
+                          name=table.get("name", path.stem), note=table.get("note", ""))
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def resolve_pantograph(name_or_path) -> Pantograph:
+    """A preset pantograph by name, or one read from a ``.toml`` file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        One of :func:`plant.pantograph.preset_names`, or a path ending in
+        ``.toml`` (or containing a ``/``), read with :func:`load_pantograph`.
+
+    Returns
+    -------
+    plant.Pantograph
+    """
+    if isinstance(name_or_path, Path) or _is_path(name_or_path):
+        return load_pantograph(name_or_path)
+    name = str(name_or_path)
+    if name not in preset_names():
+        raise InputError(f"unknown pantograph {name!r}{_closest(name, preset_names())} "
+                         f"(presets: {', '.join(preset_names())}; or a .toml file)")
+    return Pantograph.preset(name)
+
+
+def _antialias(table, rate_hz: float, where: str) -> tuple[int, float | None]:
+    """``(aa_order, aa_cutoff_hz)`` from the ``[antialias]`` table."""
+    if not isinstance(table, dict):
+        raise InputError(f"{where}: antialias must be a table ([antialias]), got {table!r}")
+    _check_keys(table, ("type",), ("order", "cutoff_hz"), f"{where} [antialias]")
+    kind = table["type"]
+    if kind not in _ANTIALIAS_TYPES:
+        raise InputError(f"{where} [antialias]: type {kind!r} is not modelled; the sensor model "
+                         "has a Butterworth anti-alias filter only (type = \"butterworth\", or "
+                         "\"none\")")
+    order = table.get("order", 0 if kind == "none" else None)
+    if kind == "none" or order == 0:
+        return 0, None
+    if isinstance(order, bool) or not isinstance(order, int) or order < 0:
+        raise InputError(f"{where} [antialias]: order must be an integer >= 0, got {order!r}")
+    cutoff = table.get("cutoff_hz")
+    if cutoff is None:
+        raise InputError(f"{where} [antialias]: missing key 'cutoff_hz' (the -3 dB frequency "
+                         f"of the filter, below {rate_hz / 2:g} Hz)")
+    return order, _numbers(cutoff, "cutoff_hz", f"{where} [antialias]")[0]
+
+
+def load_sensor(path) -> Accelerometer:
+    """Read an accelerometer data sheet from a TOML file.
+
+    Parameters
+    ----------
+    path : str or Path
+        TOML file with ``rate_hz``; an ``[antialias]`` table with ``type``
+        (``"butterworth"``, the only filter the sensor model has, or
+        ``"none"``), ``order`` (0 for none) and ``cutoff_hz``; ``noise_rms``
+        (m/s², one value or one per channel, frame then head); optional
+        ``quantisation`` (m/s²) and ``name``. Bias is not a data-sheet value
+        and is not accepted.
+
+    Returns
+    -------
+    plant.sensors.Accelerometer
+        Bias 0: estimators are told only what a data sheet states.
+    """
+    path = Path(path)
+    where = str(path)
+    table = _read_toml(path, "sensor")
+    if "bias" in table or "bias_walk" in table:
+        raise InputError(f"{where}: bias is not a data-sheet value (no estimator may rely on "
+                         "one unit's offset); remove it")
+    _check_keys(table, _SENSOR_REQUIRED, _SENSOR_OPTIONAL, where)
+    rate = _numbers(table["rate_hz"], "rate_hz", where)
+    if len(rate) != 1:
+        raise InputError(f"{where}: rate_hz must be one number, got {table['rate_hz']!r}")
+    order, cutoff = _antialias(table["antialias"], rate[0], where)
+    noise = _numbers(table["noise_rms"], "noise_rms", where)
+    if len(noise) not in (1, 2):
+        raise InputError(f"{where}: noise_rms must be one value or two (frame, head), "
+                         f"got {table['noise_rms']!r}")
+    quant = table.get("quantisation")
+    try:
+        return Accelerometer(
+            rate_hz=rate[0], aa_order=order, aa_cutoff_hz=cutoff,
+            noise_rms=noise[0] if len(noise) == 1 else noise,
+            quantisation=None if quant is None else _numbers(quant, "quantisation", where)[0])
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+# ------------------------------------------------------------------ recordings
+@dataclass(frozen=True, eq=False)
+class Recording:
+    """A measured acceleration record on a uniform time grid.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Sample times (s): the file's time column (filled samples interpolated)
+        or ``k / rate`` without one.
+    acc : ndarray, shape (n, 2)
+        Accelerations (m/s²) of the frame-side and head masses.
+    rate_hz : float
+        Sample rate (Hz).
+    path : str
+        The file read.
+    columns : dict of str to str or None
+        Role (``t``, ``a_frame``, ``a_head``) to the column used (``t`` is
+        ``None`` when the rate was declared instead).
+    guessed : tuple of str
+        Roles whose column was guessed from :data:`COLUMN_GUESSES`.
+    units : str
+        ``"m/s2"`` or ``"g"`` (converted with :data:`G`).
+    filled : list of str
+        One line per interpolated run of missing samples.
+    """
+
+    t: np.ndarray
+    acc: np.ndarray
+    rate_hz: float
+    path: str
+    columns: dict
+    guessed: tuple = ()
+    units: str = "m/s2"
+    filled: list = field(default_factory=list)
+
+    @property
+    def dt(self) -> float:
+        """Sample time ``1 / rate_hz`` (s)."""
+        return 1.0 / self.rate_hz
+
+    @property
+    def n(self) -> int:
+        """Number of samples."""
+        return int(self.t.size)
+
+
+def parse_columns(spec: str | None) -> dict[str, str]:
+    """Parse ``"t=time,a_frame=acc1,a_head=acc2"`` (any subset of the roles).
+
+    Parameters
+    ----------
+    spec : str or None
+        Comma-separated ``role=column`` pairs; ``None`` or ``""`` for none.
+
+    Returns
+    -------
+    dict of str to str
+    """
+    out: dict[str, str] = {}
+    for item in filter(None, (s.strip() for s in (spec or "").split(","))):
+        role, sep, name = (s.strip() for s in item.partition("="))
+        if not sep or not name:
+            raise InputError(f"--columns entry {item!r} must be role=column "
+                             f"(roles: {', '.join(COLUMN_GUESSES)})")
+        if role not in COLUMN_GUESSES:
+            raise InputError(f"--columns: unknown role {role!r}{_closest(role, COLUMN_GUESSES)} "
+                             f"(roles: {', '.join(COLUMN_GUESSES)})")
+        out[role] = name
+    return out
+
+
+def _read_csv_columns(path: Path) -> tuple[list[str], callable]:
+    import pandas as pd
+
+    try:
+        names = list(pd.read_csv(path, nrows=0).columns)
+    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError,
+            ValueError) as exc:
+        raise InputError(f"cannot read {str(path)!r} as CSV: "
+                         f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                         ) from None
+
+    def load(cols):
+        try:
+            frame = pd.read_csv(path, usecols=cols, low_memory=False)
+        except (OSError, UnicodeDecodeError, pd.errors.ParserError, ValueError) as exc:
+            raise InputError(f"cannot read {str(path)!r} as CSV: "
+                             f"{str(exc).splitlines()[0]}") from None
+        return {c: frame[c].to_numpy() for c in cols}
+
+    return [str(c) for c in names], load
+
+
+def _read_npz_columns(path: Path) -> tuple[list[str], callable]:
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            arrays = {k: npz[k] for k in npz.files}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise InputError(f"cannot read {str(path)!r} as NPZ: {exc}") from None
+    cols: dict[str, np.ndarray] = {}
+    for key, arr in arrays.items():  # scalars (dt, static_force) are metadata, not columns
+        if arr.ndim == 1:
+            cols[key] = arr
+        elif arr.ndim == 2:  # an (n, k) block: columns key[0], key[1], ...
+            cols.update({f"{key}[{j}]": arr[:, j] for j in range(arr.shape[1])})
+    return list(cols), lambda wanted: {c: cols[c] for c in wanted}
+
+
+def _read_parquet_columns(path: Path) -> tuple[list[str], callable]:
+    import importlib.util
+
+    if importlib.util.find_spec("pyarrow") is None:
+        raise InputError(f"cannot read {str(path)!r}: Parquet needs pyarrow, which is not "
+                         "installed (not a pantobench dependency); convert to CSV or NPZ")
+    import pandas as pd
+
+    try:
+        frame = pd.read_parquet(path)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"cannot read {str(path)!r} as Parquet: {exc}") from None
+    return [str(c) for c in frame.columns], lambda wanted: {c: frame[c].to_numpy()
+                                                             for c in wanted}
+
+
+_READERS = {".csv": _read_csv_columns, ".npz": _read_npz_columns,
+            ".parquet": _read_parquet_columns, ".pq": _read_parquet_columns}
+
+
+def _open_table(path: Path):
+    suffix = path.suffix.lower()
+    if suffix not in _READERS:
+        raise InputError(f"{str(path)!r}: unsupported file type {suffix or '(none)'!r} "
+                         f"(supported: {', '.join(_READERS)})")
+    if not path.exists():
+        raise InputError(f"recording {str(path)!r} does not exist")
+    if not path.is_file():
+        raise InputError(f"recording {str(path)!r} is not a file")
+    return _READERS[suffix](path)
+
+
+def _pick_columns(names: list[str], mapping: dict, need_t: bool, where: str):
+    """Role -> column name, and the roles that were guessed (a time column is
+    always looked for; ``need_t`` makes its absence an error)."""
+    lower = {n.strip().lower(): n for n in names}
+    chosen: dict[str, str | None] = {}
+    guessed = []
+    for role, name in mapping.items():
+        if name not in names:
+            raise InputError(f"{where}: no column {name!r}{_closest(name, names)} "
+                             f"(columns: {', '.join(names)})")
+        chosen[role] = name
+    for role, candidates in COLUMN_GUESSES.items():
+        if role in chosen:
+            continue
+        hit = next((lower[c] for c in candidates if c in lower
+                    and lower[c] not in chosen.values()), None)
+        if hit is not None:
+            chosen[role], guessed = hit, guessed + [role]
+    _require_roles(names, chosen, need_t, where)
+    chosen.setdefault("t", None)
+    return chosen, tuple(guessed)
+
+
+def _require_roles(names, chosen, need_t: bool, where: str) -> None:
+    rest = [n for n in names if n not in chosen.values()]
+    if need_t and "t" not in chosen:
+        raise InputError(f"{where}: no time column (looked for {', '.join(COLUMN_GUESSES['t'])});"
+                         f" give --columns t=NAME or --rate HZ (columns: {', '.join(names)})")
+    channels = [chosen[r] for r in ("a_frame", "a_head") if r in chosen]
+    if len(channels) + len(rest) < 2:
+        found = ", ".join(repr(c) for c in channels + rest) or "none"
+        raise InputError(f"{where}: needs two acceleration channels (frame-side, head), "
+                         f"found {len(channels) + len(rest)}: {found}")
+    for role in ("a_frame", "a_head"):
+        if role not in chosen:
+            guess = difflib.get_close_matches(COLUMN_GUESSES[role][0], rest, n=1, cutoff=0.3)
+            hint = f"; closest: {guess[0]!r}" if guess else ""
+            raise InputError(f"{where}: no {role} column (looked for "
+                             f"{', '.join(COLUMN_GUESSES[role])}){hint}; give --columns "
+                             f"{role}=NAME (columns: {', '.join(names)})")
+
+
+def _numeric(name: str, values, where: str) -> np.ndarray:
+    import pandas as pd
+
+    values = np.asarray(values)
+    if values.dtype.kind in "biuf":
+        return values.astype(float)
+    num = pd.to_numeric(pd.Series(values), errors="coerce").to_numpy(dtype=float)
+    bad = np.flatnonzero(np.isnan(num) & pd.notna(pd.Series(values)).to_numpy())
+    if bad.size:
+        raise InputError(f"{where}: column {name!r} is not numeric: {values[bad[0]]!r} "
+                         f"at sample {bad[0]}")
+    return num
+
+
+def _grid(t: np.ndarray, rate_hz: float | None, where: str) -> tuple[np.ndarray, float]:
+    """Grid index of every sample and the rate, checking the time column's steps."""
+    if t.size < 2:
+        raise InputError(f"{where}: needs at least 2 samples, got {t.size}")
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        raise InputError(f"{where}: time column has {t[bad[0]]!r} at sample {bad[0]}")
+    steps = np.diff(t)
+    dt_med = float(np.median(steps))
+    if dt_med <= 0:
+        raise InputError(f"{where}: time column does not increase (median step {dt_med!r} s)")
+    if rate_hz is None:
+        rate_hz = 1.0 / dt_med
+        if abs(rate_hz - round(rate_hz)) <= 1e-6 * rate_hz:  # printed time stamps: snap to Hz
+            rate_hz = float(round(rate_hz))
+    elif abs(rate_hz * dt_med - 1.0) > 1e-3:
+        raise InputError(f"{where}: --rate {rate_hz:g} Hz disagrees with the time column "
+                         f"(median step {dt_med:.6g} s = {1.0 / dt_med:.6g} Hz)")
+    ratio = steps * rate_hz
+    k = np.rint(ratio)
+    off = np.flatnonzero((k < 1) | (np.abs(ratio - k) > UNIFORM_RTOL))
+    if off.size:
+        i = int(off[0]) + 1
+        raise InputError(f"{where}: non-uniform sampling at sample {i} (t = {t[i]!r} s): step "
+                         f"{steps[i - 1]:.6g} s, sample time {1.0 / rate_hz:.6g} s")
+    return np.concatenate([[0], np.cumsum(k, dtype=np.int64)]), float(rate_hz)
+
+
+def _runs(missing: np.ndarray) -> list[tuple[int, int]]:
+    """``(start, stop)`` of each run of True in ``missing``."""
+    edges = np.diff(np.concatenate([[0], missing.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True))
+
+
+def _fill(t, acc, missing, fill: str, max_fill: int, where: str):
+    """Interpolate the missing samples of ``t`` and ``acc`` or raise; returns the report."""
+    runs = _runs(missing.any(axis=1))
+    if not runs:
+        return []
+    a, b = runs[0]
+    if fill == "none":  # the first run: grid index a is also the file's sample index
+        what = (f"time gap of {b - a} sample(s) after sample {a - 1} (t = {t[a - 1]:.6g} s)"
+                if np.isnan(t[a]) else f"NaN acceleration at sample {a} (t = {t[a]:.6g} s)")
+        raise InputError(f"{where}: {what}; --fill interpolate fills runs of up to "
+                         "--max-fill samples")
+    report = []
+    for a, b in runs:
+        if a == 0 or b == t.size or b - a > max_fill:
+            why = "at the record's end" if a == 0 or b == t.size else f"longer than {max_fill}"
+            raise InputError(f"{where}: cannot fill {b - a} missing samples from sample {a} "
+                             f"({why}); cut the record with --start/--stop or fix the file")
+        w = np.arange(1, b - a + 1) / (b - a + 1)
+        t[a:b] = t[a - 1] + w * (t[b] - t[a - 1])
+        acc[a:b] = acc[a - 1] + np.outer(w, acc[b] - acc[a - 1])
+        report.append(f"filled {b - a} sample(s) {a}..{b - 1} (t = {t[a]:.6g} s) linearly")
+    return report
+
+
+def read_recording(path, columns: dict | None = None, rate_hz: float | None = None,
+                   g: bool = False, fill: str = "none",
+                   max_fill: int = DEFAULT_MAX_FILL) -> Recording:
+    """Read two acceleration channels from a CSV, NPZ or Parquet file.
+
+    Parameters
+    ----------
+    path : str or Path
+        ``.csv`` (header row), ``.npz`` (1-D arrays as columns; an ``(n, k)``
+        array ``a`` gives columns ``a[0]``, ``a[1]``...; scalars ignored) or
+        ``.parquet`` (only if ``pyarrow`` is importable).
+    columns : dict, optional
+        Role (``t``, ``a_frame``, ``a_head``) to column name, see
+        :func:`parse_columns`; unmapped roles are guessed from
+        :data:`COLUMN_GUESSES`.
+    rate_hz : float, optional
+        Declared sample rate (Hz): required without a time column, and must
+        agree with it (0.1 %) when there is one.
+    g : bool
+        The channels are in g: multiplied by :data:`G`.
+    fill : {"none", "interpolate"}
+        What to do with NaN accelerations and time gaps (module docstring).
+    max_fill : int
+        Longest run of missing samples ``interpolate`` fills.
+
+    Returns
+    -------
+    Recording
+    """
+    path = Path(path)
+    where = str(path)
+    if fill not in FILL_CHOICES:
+        raise InputError(f"fill must be one of {', '.join(FILL_CHOICES)}, got {fill!r}")
+    if isinstance(max_fill, bool) or not isinstance(max_fill, int) or max_fill < 1:
+        raise InputError(f"max_fill must be an integer >= 1, got {max_fill!r}")
+    if rate_hz is not None and not (np.isfinite(rate_hz) and rate_hz > 0):
+        raise InputError(f"rate must be a number of Hz > 0, got {rate_hz!r}")
+    mapping = dict(columns or {})
+    names, load = _open_table(path)
+    chosen, guessed = _pick_columns(names, mapping, rate_hz is None, where)
+    used = [c for c in (chosen["t"], chosen["a_frame"], chosen["a_head"]) if c is not None]
+    data = load(used)
+    lengths = {len(data[c]) for c in used}
+    if len(lengths) != 1:
+        raise InputError(f"{where}: columns {', '.join(used)} have different lengths "
+                         f"{sorted(lengths)}")
+    acc = np.column_stack([_numeric(chosen[r], data[chosen[r]], where)
+                           for r in ("a_frame", "a_head")])
+    if chosen["t"] is None:
+        if acc.shape[0] < 2:
+            raise InputError(f"{where}: needs at least 2 samples, got {acc.shape[0]}")
+        index, rate, t_file = np.arange(acc.shape[0]), float(rate_hz), None
+    else:
+        t_file = _numeric(chosen["t"], data[chosen["t"]], where)
+        index, rate = _grid(t_file, rate_hz, where)
+    t = np.full(int(index[-1]) + 1, np.nan)
+    t[index] = t_file if t_file is not None else index / rate
+    grid_acc = np.full((t.size, 2), np.nan)
+    grid_acc[index] = acc * (G if g else 1.0)
+    missing = np.isnan(grid_acc) | np.isnan(t)[:, None]
+    filled = _fill(t, grid_acc, missing, fill, max_fill, where)
+    bad = np.argwhere(~np.isfinite(grid_acc))
+    if bad.size:
+        row, col = bad[0]
+        raise InputError(f"{where}: acceleration {grid_acc[row, col]!r} at sample {row}, "
+                         f"column {chosen[('a_frame', 'a_head')[col]]!r}")
+    return Recording(t=t, acc=grid_acc, rate_hz=rate, path=where, columns=chosen,
+                     guessed=guessed, units="g" if g else "m/s2", filled=filled)
