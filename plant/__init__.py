@@ -1,5 +1,6 @@
-"""The shared plant: pantograph models, the catenary, the coupled run and the
-accelerometers. Data flows plant -> estimators -> studies, never back.
+"""The shared plant: pantograph models, the catenary, the coupled run, the accelerometers.
+
+Data flows plant -> estimators -> studies, never back.
 
 Modules, each with one job (imports point down this list's dependencies, no
 cycles; ``tests/test_plant_structure.py`` checks it):

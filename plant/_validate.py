@@ -1,6 +1,7 @@
-"""Input checks shared by the plant: every failure is a one-line
-:class:`InputError` (a ``ValueError``) that names the offending parameter and
-its value.
+"""Input checks shared by the plant, raising :class:`InputError` on failure.
+
+Every failure is a one-line :class:`InputError` (a ``ValueError``) that names
+the offending parameter and its value.
 
 :class:`InputError` is the project's type for *bad input* (arguments, config
 files, data): the CLI turns it, and only it, into ``error: ...`` and exit
@@ -36,6 +37,7 @@ def finite(name: str, value) -> np.ndarray:
 
 
 def positive(name: str, value) -> np.ndarray:
+    """Return ``value`` as a finite float array, raising if any entry is not > 0."""
     arr = finite(name, value)
     bad = arr <= 0
     if bad.any():
@@ -45,6 +47,7 @@ def positive(name: str, value) -> np.ndarray:
 
 
 def non_negative(name: str, value) -> np.ndarray:
+    """Return ``value`` as a finite float array, raising if any entry is < 0."""
     arr = finite(name, value)
     bad = arr < 0
     if bad.any():

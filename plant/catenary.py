@@ -157,13 +157,33 @@ class Catenary:
     # ---------------------------------------------------------------- basics
     @classmethod
     def preset(cls, name: str, **overrides) -> Catenary:
-        """Named catenary (``en50318-2002`` or ``benchmark-2015``); keyword
-        overrides replace fields (e.g. ``element_length``)."""
+        """Named catenary preset, optionally with some fields replaced.
+
+        Parameters
+        ----------
+        name : str
+            Preset name, a key of :data:`PRESETS` (``en50318-2002`` or
+            ``benchmark-2015``).
+        **overrides
+            Field values replacing the preset's (e.g. ``element_length``);
+            the result is validated like any :class:`Catenary`.
+
+        Returns
+        -------
+        Catenary
+            The preset itself without overrides, else a modified copy.
+
+        Raises
+        ------
+        InputError
+            If ``name`` is not a preset or an override is invalid.
+        """
         check.choice("catenary preset", name, PRESETS)
         return replace(PRESETS[name], **overrides) if overrides else PRESETS[name]
 
     @property
     def length(self) -> float:
+        """Total line length ``n_spans * span`` (m)."""
         return self.n_spans * self.span
 
     @property
@@ -173,6 +193,7 @@ class Catenary:
 
     @property
     def support_positions(self) -> np.ndarray:
+        """Positions of the ``n_spans + 1`` supports, line ends included (m)."""
         return np.arange(self.n_spans + 1) * self.span
 
     @property
@@ -182,12 +203,48 @@ class Catenary:
         return (base + np.asarray(self.droppers)[None, :]).ravel()
 
     def presag_profile(self, x) -> np.ndarray:
-        """Design height of the CW (m, negative = below the support level)."""
+        """Design height of the CW (m, negative = below the support level).
+
+        A parabola in each span, zero at the supports and ``-presag * span``
+        at mid-span.
+
+        Parameters
+        ----------
+        x : float or array_like
+            Positions along the line (m).
+
+        Returns
+        -------
+        ndarray
+            Design height at each position (m), same shape as ``x``.
+        """
         xi = np.mod(np.asarray(x, dtype=float), self.span) / self.span
         return -4.0 * self.presag * self.span * xi * (1.0 - xi)
 
     def check_speed(self, speed_kmh: float) -> float:
-        """Validate a train speed; returns it in m/s. Warns above 0.7 c."""
+        """Validate a train speed; returns it in m/s. Warns above 0.7 c.
+
+        Parameters
+        ----------
+        speed_kmh : float
+            Train speed (km/h), > 0.
+
+        Returns
+        -------
+        float
+            The speed in m/s.
+
+        Raises
+        ------
+        InputError
+            If the speed is not positive or is at or above the contact-wire
+            wave speed c (:attr:`wave_speed`).
+
+        Warns
+        -----
+        UserWarning
+            Above 0.7 c, where Doppler stiffening makes results sensitive.
+        """
         import warnings
 
         v = float(check.positive("speed", speed_kmh)) / 3.6
@@ -203,6 +260,7 @@ class Catenary:
 
     @cached_property
     def mesh(self) -> Mesh:
+        """FE discretisation of this line (:class:`plant.mesh.Mesh`), built once."""
         return Mesh(self)
 
 

@@ -71,13 +71,31 @@ class PantographSolver:
         self.a = np.zeros(n)
 
     def predictor(self, f0):
-        """Newmark predictor of the next step with the contact force held at F0."""
+        """Newmark predictor of the next step with the contact force held at F0.
+
+        Parameters
+        ----------
+        f0 : float
+            Static uplift force F0 (N); the deviation force on the head is
+            ``b_p (P - F0)``, here with ``P = 0``.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            Predicted mass displacements from static equilibrium (m).
+        """
         rm, rc = self.nm.rhs(self.u, self.v, self.a)
         # P = F0 is the equilibrium: the deviation force is b_p (P - F0)
         return self.keff_inv @ (self.m @ rm + self.c @ rc - self.b_p * f0)
 
     def commit(self, u_new):
-        """Accept ``u_new``; Newmark update of velocity and acceleration."""
+        """Accept ``u_new``; Newmark update of velocity and acceleration.
+
+        Parameters
+        ----------
+        u_new : ndarray, shape (N,)
+            Mass displacements of the new step (m).
+        """
         self.v, self.a = self.nm.advance(u_new, self.u, self.v, self.a)
         self.u = u_new
 
@@ -314,9 +332,11 @@ def _slackens(catenary: Catenary, s_static) -> bool:
 
 
 def _default_start(cat, catenary: Catenary, window, f0):
-    """Apply the rule of :func:`default_x_start` with the solver ``cat``; returns
-    (x0, its location, the static CW displacement there) with ``cat`` left in
-    the static state under F0 at x0."""
+    """Apply the rule of :func:`default_x_start` with the solver ``cat``.
+
+    Returns (x0, its location, the static CW displacement there) with ``cat``
+    left in the static state under F0 at x0.
+    """
     d = np.asarray(catenary.droppers)
     bays = ((np.arange(catenary.n_spans)[:, None] * catenary.span)
             + 0.5 * (d[1:] + d[:-1])[None, :]).ravel()
@@ -332,9 +352,9 @@ def _default_start(cat, catenary: Catenary, window, f0):
 
 
 def _time_loop(cat: CatenarySolver, pan, xs, w0s, head0, f0, k_c, k_d, t0, out) -> None:
-    """The time loop both catenary solvers share (the modal model also has a
-    compiled copy, ``ModalSolver.integrate``); fills the ``out`` arrays from step 1.
+    """Run the time loop both catenary solvers share; fills the ``out`` arrays from step 1.
 
+    The modal model also has a compiled copy, ``ModalSolver.integrate``.
     Calls ``cat`` in the order :class:`plant.solver.CatenarySolver` documents.
     """
     locs = locate_all(cat.mesh, xs)

@@ -53,8 +53,23 @@ class FESolver(CatenarySolver):
         self.sup_dofs = mesh.cw_dof(mesh.support_nodes)
 
     def set_static_load(self, loc, force):
-        """Static state under ``force`` at the contact point; returns the CW
-        displacement there and the dropper s."""
+        """Set the displacement to the static state ``K u = f`` under ``force`` at ``loc``.
+
+        Parameters
+        ----------
+        loc : tuple
+            Contact-point location ``(element, dofs, weights)`` of
+            :func:`plant.solver.locate`.
+        force : float
+            Upward force on the CW at ``loc`` (N).
+
+        Returns
+        -------
+        cw : float
+            CW displacement at ``loc`` (m).
+        s : ndarray, shape (n_droppers,)
+            Dropper elongations, MW minus CW (m).
+        """
         _, idx, w = loc
         f = np.zeros(self.mesh.n_free)
         np.add.at(f, idx, w * force)
@@ -82,7 +97,7 @@ class FESolver(CatenarySolver):
         return u[self.mw_d] - u[self.cw_d]
 
     def response_s(self, resp):
-        """s at every dropper for a response vector (or matrix of columns)."""
+        """Dropper elongations s for a response vector (or matrix of columns)."""
         return resp[self.mw_d] - resp[self.cw_d]
 
     def commit(self, u_new):

@@ -26,6 +26,26 @@ class Mesh:
     Dof numbering interleaves the two wires node by node so K and M are
     narrow-banded: node i has CW dofs (4i, 4i+1) = (w, θ) and MW dofs
     (4i+2, 4i+3). Fixed dofs are removed; ``free`` maps them.
+
+    Parameters
+    ----------
+    cat : Catenary
+        The line to discretise.
+
+    Attributes
+    ----------
+    x : ndarray, shape (n_nodes,)
+        Node positions along the line (m), ascending.
+    support_nodes, dropper_nodes : ndarray of int
+        Node index of each support and each dropper, in line order.
+    fixed : ndarray of int
+        Fixed full dofs: the MW at every support, the CW at the line ends.
+    free : ndarray of int
+        Full dof index of each free dof.
+    full_to_free : ndarray of int, shape (n_full,)
+        Free index of each full dof, -1 if fixed.
+    n_full, n_free : int
+        Number of full and of free dofs.
     """
 
     def __init__(self, cat):
@@ -61,9 +81,11 @@ class Mesh:
         return int(np.argmin(np.abs(self.x - pos)))
 
     def cw_dof(self, node) -> np.ndarray:
+        """Free index of the CW displacement dof ``w`` at ``node`` (int or array), -1 if fixed."""
         return self.full_to_free[4 * np.asarray(node)]
 
     def mw_dof(self, node) -> np.ndarray:
+        """Free index of the MW displacement dof ``w`` at ``node`` (int or array), -1 if fixed."""
         return self.full_to_free[4 * np.asarray(node) + 2]
 
     @cached_property
@@ -121,17 +143,48 @@ class Mesh:
         return k[f][:, f].tocsc(), m[f][:, f].tocsc()
 
     def damping(self) -> sp.csc_matrix:
+        """Rayleigh damping matrix ``α M + β K`` of the free dofs (consistent mass)."""
         k, m = self.matrices
         return (self.cat.rayleigh_alpha * m + self.cat.rayleigh_beta * k).tocsc()
 
     def cw_element(self, pos: float) -> tuple[int, np.ndarray, np.ndarray]:
-        """Element ``e`` holding ``pos``, its 4 CW dofs (free indices, -1 if fixed)
-        and the Hermite weights giving the CW displacement at ``pos``."""
+        """Contact-wire element holding ``pos``, its CW dofs and Hermite weights.
+
+        Parameters
+        ----------
+        pos : float
+            Position along the line (m), between 0 and the line length.
+
+        Returns
+        -------
+        e : int
+            Element index (between nodes ``e`` and ``e + 1``).
+        dofs : ndarray of int, shape (4,)
+            Free indices of (w, θ) at node ``e`` and at node ``e + 1``, -1 if fixed.
+        weights : ndarray, shape (4,)
+            Hermite weights: the CW displacement at ``pos`` is their dot product
+            with the values of those dofs (zero at a fixed dof).
+        """
         e, idx, w = self.cw_elements(np.array([pos], dtype=float))
         return int(e[0]), idx[0], w[0]
 
     def cw_elements(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Vectorised :meth:`cw_element` over an array of positions."""
+        """Vectorised :meth:`cw_element` over an array of positions.
+
+        Parameters
+        ----------
+        pos : array_like, shape (n,)
+            Positions along the line (m).
+
+        Returns
+        -------
+        e : ndarray of int, shape (n,)
+            Element index of each position.
+        dofs : ndarray of int, shape (n, 4)
+            Free CW dofs of each element, -1 if fixed.
+        weights : ndarray, shape (n, 4)
+            Hermite weights of each position.
+        """
         pos = np.asarray(pos, dtype=float)
         e = np.clip(np.searchsorted(self.x, pos, side="right") - 1, 0, self.n_nodes - 2)
         h = self.x[e + 1] - self.x[e]
@@ -150,4 +203,5 @@ class Mesh:
 
     @cached_property
     def static_state(self) -> StaticState:
+        """Static equilibrium under gravity (:func:`plant.statics.static_state`), built once."""
         return static_state(self)

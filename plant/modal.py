@@ -36,13 +36,17 @@ _MODE_FIELDS = ("n_spans", "span", "droppers", "contact_wire", "messenger", "dro
 
 
 def cache_dir() -> Path:
+    """Directory of the mode cache: ``$PANTOBENCH_CACHE``, else ``~/.cache/pantobench``."""
     return Path(os.environ.get("PANTOBENCH_CACHE", Path.home() / ".cache" / "pantobench"))
 
 
 def _key(cat: Catenary, fmax: float) -> str:
-    """Content key: the catenary fields, fmax, the assembled K and M themselves
-    and the source of the functions computing the cached data, so a code change
-    in the element matrices or the residual never reuses stale modes."""
+    """Content key of the mode cache for ``cat`` and ``fmax``.
+
+    Hashes the catenary fields, fmax, the assembled K and M themselves and the
+    source of the functions computing the cached data, so a code change in the
+    element matrices or the residual never reuses stale modes.
+    """
     import inspect
 
     d = asdict(cat)
@@ -58,8 +62,26 @@ def _key(cat: Catenary, fmax: float) -> str:
 
 
 def modes(cat: Catenary, fmax: float) -> tuple[np.ndarray, np.ndarray]:
-    """Natural angular frequencies ω (rad/s) and mass-normalised mode shapes
-    (free dofs × modes) of the catenary up to ``fmax`` Hz, lumped mass."""
+    """Natural frequencies and mass-normalised mode shapes up to ``fmax``, lumped mass.
+
+    Solves the eigenproblem of the stiffness and the HRZ-lumped mass
+    (:attr:`plant.mesh.Mesh.matrices_lumped`) on the free dofs, keeping every
+    mode with ω ≤ 2π ``fmax``.
+
+    Parameters
+    ----------
+    cat : Catenary
+        The line.
+    fmax : float
+        Highest natural frequency kept (Hz).
+
+    Returns
+    -------
+    omega : ndarray, shape (n_modes,)
+        Natural angular frequencies ω (rad/s), ascending.
+    phi : ndarray, shape (n_free, n_modes)
+        Mode shapes, normalised so that ``phi.T @ M @ phi`` is the identity.
+    """
     k, m = cat.mesh.matrices_lumped
     d = 1.0 / np.sqrt(m.diagonal())
     a = (sp.diags(d) @ k @ sp.diags(d)).toarray()
@@ -76,9 +98,26 @@ def residual(cat: Catenary, omega: np.ndarray, phi: np.ndarray) -> dict[str, np.
     (K⁻¹ - Φ Ω⁻² Φᵀ) f, added instantaneously to the outputs. Without it the
     truncated wire is locally too stiff under the contact.
 
-    Returns the residuals needed per step: CW element blocks (contact on
-    contact), dropper s and support uplift per unit contact force (by CW dof),
-    and the same for unit dropper corrections.
+    Parameters
+    ----------
+    cat : Catenary
+        The line.
+    omega : ndarray, shape (n_modes,)
+        Natural angular frequencies of the kept modes (rad/s), from :func:`modes`.
+    phi : ndarray, shape (n_free, n_modes)
+        Their mass-normalised mode shapes.
+
+    Returns
+    -------
+    dict of str to ndarray
+        The residuals needed per step, per unit generalised force: ``blocks``
+        (n_elements, 4, 4), CW on CW over each element's dofs (contact on
+        contact); ``s_contact`` (n_droppers, n_cw) and ``sup_contact``
+        (n_supports, n_cw), dropper s and support uplift per unit force at
+        each CW dof; ``s_drop`` (n_droppers, n_droppers), ``cw_drop``
+        (n_cw, n_droppers) and ``sup_drop`` (n_supports, n_droppers), the
+        same per unit dropper correction; and ``cw_pos`` (n_free,), the CW
+        position of each free dof (-1 off the CW).
     """
     import scipy.sparse.linalg as spla
 
@@ -137,11 +176,28 @@ def residual(cat: Catenary, omega: np.ndarray, phi: np.ndarray) -> dict[str, np.
 
 
 def cached_modal_data(cat: Catenary, fmax: float) -> dict[str, np.ndarray]:
-    """What the modal solver needs for ``cat`` up to ``fmax`` Hz, from the disk
-    cache or computed (about a minute for the EN 50318 line) and stored atomically.
+    """What the modal solver needs for ``cat`` up to ``fmax`` Hz, cached on disk.
 
-    Mode shapes are kept only where the solver reads them: the CW dofs
-    (``phi_cw``, by CW position), the dropper s (``s_phi``) and the supports.
+    Read from the cache (:func:`cache_dir`) if present, else computed (about a
+    minute for the EN 50318 line) and stored atomically. Mode shapes are kept
+    only where the solver reads them: the CW dofs (``phi_cw``, by CW
+    position), the dropper s (``s_phi``) and the supports (``phi_sup``).
+
+    Parameters
+    ----------
+    cat : Catenary
+        The line.
+    fmax : float
+        Highest natural frequency kept (Hz).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``omega`` (rad/s), ``phi_cw``, ``s_phi``, ``phi_sup`` and the static
+        residual tables of :func:`residual` (``cw_pos``, ``blocks``,
+        ``s_drop``, ``cw_drop``, ``sup_drop``, and ``s_contact_t`` and
+        ``sup_contact_t``, the transposes of ``s_contact`` and
+        ``sup_contact``).
     """
     path = cache_dir() / f"modal-{_key(cat, fmax)}.npz"
     if path.exists():
@@ -234,8 +290,11 @@ class ModalSolver(CatenarySolver):
         return loc[2] @ self.phi_cw[self.cw_pos[loc[1]]]
 
     def set_static_load(self, loc, force):
-        """Static state under ``force`` at the contact point (modal part in q, the
-        static residual added to the returned CW displacement and dropper s)."""
+        """Static state under ``force`` at the contact point.
+
+        The modal part is set in q; the static residual of the truncated modes
+        is added to the returned CW displacement and dropper s.
+        """
         w, pos = loc[2], self.cw_pos[loc[1]]
         phic = self._phic(loc)
         self.q = phic * force / self.omega2
@@ -279,8 +338,11 @@ class ModalSolver(CatenarySolver):
         return self.s_block_total
 
     def contact_cw_of_dropper(self, loc):
-        """CW displacement at the contact per unit dropper correction; the modal
-        part is -s per unit contact force (reciprocity; after contact_response(loc))."""
+        """CW displacement at the contact per unit dropper correction.
+
+        The modal part is -s per unit contact force (reciprocity), so this must
+        follow ``contact_response(loc)``; the static residual is added.
+        """
         self._same_step(loc, "contact_cw_of_dropper")
         return -self._s_resp + loc[2] @ self.res_cw_drop[self.cw_pos[loc[1]]]
 
@@ -290,8 +352,11 @@ class ModalSolver(CatenarySolver):
         self.q = q_new
 
     def support_uplift(self, loc, lam, tau, active):
-        """CW uplift at the supports: modes plus the static residual of the step's
-        contact force and dropper corrections."""
+        """CW uplift at the supports.
+
+        The modes plus the static residual of the step's contact force and
+        dropper corrections.
+        """
         up = self.phi_sup @ self.q + lam * (loc[2] @ self.res_sup_contact_t[self.cw_pos[loc[1]]])
         if active.size:
             up += self.res_sup_drop[:, active] @ tau
@@ -300,7 +365,35 @@ class ModalSolver(CatenarySolver):
     def integrate(self, pan, xs, w0s, head0, f0, k_c, k_d, t0, out) -> None:
         """Run the whole time loop in the compiled kernel (plant/_modal_kernel.py).
 
-        ``out`` holds the preallocated force, states, acc, uplift and slack arrays.
+        The compiled copy of the Python loop of :func:`plant.coupled.run`. It
+        starts from the current states (the static state set by
+        :meth:`set_static_load`), fills ``out`` from step 1 on and works on
+        copies of the states: neither this solver nor ``pan`` is advanced.
+
+        Parameters
+        ----------
+        pan : plant.coupled.PantographSolver
+            The pantograph, at its initial state.
+        xs : ndarray, shape (n_steps,)
+            Contact-point position at each step (m).
+        w0s : ndarray, shape (n_steps,)
+            Static CW height at ``xs`` (m).
+        head0 : float
+            Initial height of the contact mass (m), on the same reference as
+            ``w0s``: the static CW height plus its static uplift plus the
+            penetration ``F0 / k_c``.
+        f0 : float
+            Static uplift force F0 (N).
+        k_c : float
+            Contact stiffness (N/m).
+        k_d : float
+            Dropper stiffness (N/m).
+        t0 : ndarray, shape (n_droppers,)
+            Static dropper tensions (N).
+        out : dict of str to ndarray
+            The preallocated ``force`` (n_steps,), ``states`` (n_steps, 2N),
+            ``acc`` (n_steps, N), ``uplift`` (n_steps, n_supports) and
+            ``slack`` (n_steps, n_droppers) arrays, filled in place.
         """
         from ._modal_kernel import modal_loop  # numba import deferred to the first run
 

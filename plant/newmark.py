@@ -67,16 +67,40 @@ class Newmark:
 
     @property
     def a5(self) -> float:
-        """dt / 2 (γ / β - 2)."""
+        """Constant ``dt / 2 (γ / β - 2)`` (s)."""
         return self.dt / 2.0 * (GAMMA / BETA - 2.0)
 
     def rhs(self, u, v, a) -> tuple[np.ndarray, np.ndarray]:
-        """The (mass, damping) parts of the effective load: M @ first + C @ second."""
+        """The (mass, damping) parts of the effective load: M @ first + C @ second.
+
+        Parameters
+        ----------
+        u, v, a : ndarray
+            Displacement, velocity and acceleration of the current step.
+
+        Returns
+        -------
+        rm, rc : ndarray
+            ``a0 u + a2 v + a3 a`` and ``a1 u + a4 v + a5 a``, same shape as ``u``.
+        """
         return (self.a0 * u + self.a2 * v + self.a3 * a,
                 self.a1 * u + self.a4 * v + self.a5 * a)
 
     def advance(self, u_new, u, v, a) -> tuple[np.ndarray, np.ndarray]:
-        """New velocity and acceleration from the new displacement ``u_new``."""
+        """New velocity and acceleration from the new displacement ``u_new``.
+
+        Parameters
+        ----------
+        u_new : ndarray
+            Displacement of the new step.
+        u, v, a : ndarray
+            Displacement, velocity and acceleration of the current step.
+
+        Returns
+        -------
+        v_new, a_new : ndarray
+            Velocity and acceleration of the new step.
+        """
         a_new = self.a0 * (u_new - u) - self.a2 * v - self.a3 * a
         v_new = v + self.dt * ((1 - GAMMA) * a + GAMMA * a_new)
         return v_new, a_new

@@ -1,5 +1,7 @@
-"""Lumped-mass pantograph: a chain of N masses from the frame (index 0) up to
-the contact mass (index N-1).
+"""Lumped-mass pantograph: a chain of N masses, frame (index 0) to contact mass (N-1).
+
+The masses are stacked vertically: the frame at the bottom, the contact mass
+(collector head) at the top.
 
 Sign convention (used everywhere in pantobench)
 -----------------------------------------------
@@ -124,9 +126,11 @@ class Pantograph:
 
     @property
     def head_mass(self) -> float:
+        """Mass of the top (contact) mass (kg)."""
         return self.masses[-1]
 
     def mass_matrix(self) -> np.ndarray:
+        """Diagonal mass matrix M (kg), shape (N, N), frame first."""
         return np.diag(self.masses)
 
     def _chain(self, links) -> np.ndarray:
@@ -140,13 +144,23 @@ class Pantograph:
         return mat
 
     def stiffness_matrix(self) -> np.ndarray:
+        """Tridiagonal chain stiffness matrix K (N/m), shape (N, N), frame first."""
         return self._chain(self.stiffness)
 
     def damping_matrix(self) -> np.ndarray:
+        """Tridiagonal chain damping matrix C (N s/m), shape (N, N), frame first."""
         return self._chain(self.damping)
 
     def force_vectors(self) -> tuple[np.ndarray, np.ndarray]:
-        """Generalised-force columns of the contact force P and the uplift F0."""
+        """Generalised-force columns of the contact force P and the uplift F0.
+
+        Returns
+        -------
+        b_p : ndarray, shape (N,)
+            -1 on the top mass (P pushes the head down), 0 elsewhere.
+        b_f : ndarray, shape (N,)
+            +1 on the frame (F0 lifts it), 0 elsewhere.
+        """
         b_p = np.zeros(self.n)
         b_p[-1] = -1.0  # P pushes the head down
         b_f = np.zeros(self.n)
@@ -154,7 +168,19 @@ class Pantograph:
         return b_p, b_f
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``(A, B, C, D)`` with x = [positions, velocities], u = P, y = top two accelerations."""
+        """``(A, B, C, D)`` with x = [positions, velocities], u = P, y = top two accelerations.
+
+        Returns
+        -------
+        a : ndarray, shape (2N, 2N)
+            State matrix.
+        b : ndarray, shape (2N, 1)
+            Input matrix of the contact force P (N).
+        c : ndarray, shape (2, 2N)
+            Output matrix: the acceleration rows of the two top masses of ``a``.
+        d : ndarray, shape (2, 1)
+            Feedthrough: the same rows of ``b``.
+        """
         n = self.n
         minv = np.diag(1.0 / np.asarray(self.masses))
         a = np.zeros((2 * n, 2 * n))
@@ -167,8 +193,12 @@ class Pantograph:
         return a, b, a[rows, :].copy(), b[rows, :].copy()
 
     def state_space(self):
-        """``control.StateSpace`` from contact force P (N) to the accelerations
-        of the two top masses (m/s²); states relative to static equilibrium."""
+        """``control.StateSpace`` from the contact force P to the top two accelerations.
+
+        Input ``P`` (N), outputs the accelerations of the two top masses
+        (m/s²), states ``y1..yN`` (m) and ``v1..vN`` (m/s) relative to the
+        static equilibrium; built from :meth:`matrices`.
+        """
         import control
 
         a, b, c, d = self.matrices()
@@ -187,6 +217,22 @@ class Pantograph:
         Positions are measured from the unloaded springs. With the default
         ``contact_force = F0`` the frame does not move (the forces balance
         through the chain) and each inner link is compressed by F0/k.
+
+        Parameters
+        ----------
+        contact_force : float, optional
+            Steady contact force P (N, pushing the head down); default F0.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            Mass positions (m, upwards), frame first. With ``stiffness[0] == 0``
+            the least-squares (minimum-norm) solution.
+
+        Raises
+        ------
+        InputError
+            If ``stiffness[0]`` is 0 and ``contact_force`` differs from F0.
         """
         p = self.static_force if contact_force is None else float(contact_force)
         b_p, b_f = self.force_vectors()
@@ -203,6 +249,16 @@ class Pantograph:
 
         Undamped: sqrt of the eigenvalues of M^-1 K. Damped: |Im| of the
         oscillatory eigenvalues of A (overdamped modes are omitted).
+
+        Parameters
+        ----------
+        damped : bool
+            Damped natural frequencies instead of the undamped ones.
+
+        Returns
+        -------
+        ndarray
+            Frequencies (Hz), ascending; N undamped, at most N damped.
         """
         if not damped:
             lam = np.linalg.eigvals(np.linalg.solve(self.mass_matrix(), self.stiffness_matrix()))
@@ -217,6 +273,27 @@ class Pantograph:
         ξ ~ U(-1, 1) independently from ``rng`` (a Generator or a seed; 3N
         draws in the order masses, stiffness, damping), or ξ = +1 for all
         with ``corner=True``.
+
+        Parameters
+        ----------
+        u : float
+            Relative perturbation amplitude, ``0 <= u < 1``.
+        rng : numpy.random.Generator or int, optional
+            Random source, anything ``numpy.random.default_rng`` accepts;
+            required unless ``corner`` is true.
+        corner : bool
+            Scale every parameter by ``1 + u`` instead of drawing ξ.
+
+        Returns
+        -------
+        Pantograph
+            The perturbed copy, with the same static force and note, named
+            ``"<name>~<u>"`` (suffix ``corner`` for the corner case).
+
+        Raises
+        ------
+        InputError
+            If ``u`` is outside [0, 1) or ``rng`` is missing.
         """
         u = float(check.non_negative("u", u))
         if u >= 1:

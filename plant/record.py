@@ -84,12 +84,31 @@ class RunRecord:
         return int((np.diff(s, axis=0) > 0).sum())
 
     def meta(self) -> dict:
+        """The fields that are not arrays (``window`` and the run metadata), by name."""
         return {f.name: getattr(self, f.name) for f in fields(self)
                 if not isinstance(getattr(self, f.name), np.ndarray)}
 
     # ------------------------------------------------------------------- io
     def save(self, path) -> Path:
-        """Write to ``.npz`` (everything) or ``.csv`` (time series), atomically."""
+        """Write to ``.npz`` (everything) or ``.csv`` (time series), atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            Target file; the suffix ``.npz`` or ``.csv`` (any case) picks the
+            format. The ``.npz`` holds every array and the :meth:`meta` as
+            JSON; the ``.csv`` is :meth:`to_frame`.
+
+        Returns
+        -------
+        Path
+            ``path``.
+
+        Raises
+        ------
+        InputError
+            If the suffix is neither ``.npz`` nor ``.csv``.
+        """
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix not in (".npz", ".csv"):
@@ -102,6 +121,18 @@ class RunRecord:
 
     @classmethod
     def load(cls, path) -> RunRecord:
+        """Read a record written by :meth:`save` to an ``.npz`` file.
+
+        Parameters
+        ----------
+        path : str or Path
+            The ``.npz`` file (a ``.csv`` cannot be read back).
+
+        Returns
+        -------
+        RunRecord
+            The saved record.
+        """
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
             meta["window"] = tuple(meta["window"])
@@ -109,6 +140,13 @@ class RunRecord:
         return cls(**arrays, **meta)
 
     def to_frame(self):
+        """The time series as a ``pandas.DataFrame``, one row per step.
+
+        Columns: ``t_s``, ``x_m``, ``contact_force_N``; the pantograph
+        positions ``y1_m``.., velocities ``v1_m_s``.. and accelerations
+        ``a1_m_s2``.. (frame first); ``uplift_support_<x>m_m`` per support;
+        ``slack_droppers`` (number of slack droppers) and ``in_window``.
+        """
         import pandas as pd
 
         n = self.panto_acc.shape[1]

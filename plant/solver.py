@@ -69,8 +69,22 @@ class CatenarySolver(ABC):
 
     @abstractmethod
     def set_static_load(self, loc, force: float) -> tuple[float, np.ndarray]:
-        """Set the static state under ``force`` at ``loc``; return the CW displacement
-        there (m) and the elongation ``s`` (MW minus CW, m) of every dropper."""
+        """Set the static state under ``force`` at ``loc``; return the CW displacement there.
+
+        Parameters
+        ----------
+        loc : tuple
+            Contact-point location ``(element, dofs, weights)`` of :func:`locate`.
+        force : float
+            Upward force on the CW at ``loc`` (N), the static uplift F0.
+
+        Returns
+        -------
+        cw : float
+            CW displacement at ``loc`` (m).
+        s : ndarray, shape (n_droppers,)
+            Elongation (MW minus CW, m) of every dropper.
+        """
 
     @abstractmethod
     def predictor(self) -> np.ndarray:
@@ -102,7 +116,19 @@ class CatenarySolver(ABC):
 
     @abstractmethod
     def contact_cw_of_dropper(self, loc) -> np.ndarray:
-        """CW displacement at ``loc`` per unit correction of each dropper (m/N)."""
+        """CW displacement at ``loc`` per unit correction of each dropper (m/N).
+
+        Parameters
+        ----------
+        loc : tuple
+            Contact-point location ``(element, dofs, weights)`` of :func:`locate`;
+            the same object as the step's :meth:`contact_response`.
+
+        Returns
+        -------
+        ndarray, shape (n_droppers,)
+            CW displacement at ``loc`` per unit correction τ_j of dropper j.
+        """
 
     @abstractmethod
     def commit(self, u_new: np.ndarray) -> None:
@@ -111,12 +137,51 @@ class CatenarySolver(ABC):
     @abstractmethod
     def support_uplift(self, loc, lam: float, tau: np.ndarray,
                        active: np.ndarray) -> np.ndarray:
-        """CW uplift at every support (m) of the committed state, given the step's
-        contact force ``lam`` at ``loc`` and corrections ``tau`` of the ``active``
-        droppers (the modal model adds their static-residual share)."""
+        """CW uplift at every support (m) of the committed state.
+
+        Parameters
+        ----------
+        loc : tuple
+            Contact-point location ``(element, dofs, weights)`` of :func:`locate`.
+        lam : float
+            Contact force λ of the step at ``loc`` (N).
+        tau : ndarray, shape (n_active,)
+            Corrections of the ``active`` droppers (N).
+        active : ndarray of int, shape (n_active,)
+            Indices of the droppers with a correction.
+
+        Returns
+        -------
+        ndarray, shape (n_supports,)
+            CW displacement at each support (m), zero at the pinned line ends.
+
+        Notes
+        -----
+        The FE model reads its committed displacement and ignores the local
+        forces; the modal model adds their static-residual share.
+        """
 
     def combine(self, u_lin, resp_c, lam, tau, active) -> np.ndarray:
-        """Predictor + λ × contact response + Σ τ_j × dropper-correction responses."""
+        """Predictor + λ × contact response + Σ τ_j × dropper-correction responses.
+
+        Parameters
+        ----------
+        u_lin : ndarray
+            The step's :meth:`predictor`.
+        resp_c : ndarray
+            The step's :meth:`contact_response`.
+        lam : float
+            Contact force λ (N).
+        tau : ndarray, shape (n_active,)
+            Corrections of the ``active`` droppers (N).
+        active : ndarray of int, shape (n_active,)
+            Indices of the droppers with a correction (columns of ``fb_drop``).
+
+        Returns
+        -------
+        ndarray
+            The solver's unknowns of the new step, to pass to :meth:`commit`.
+        """
         u = u_lin + lam * resp_c
         if active.size:
             u = u + self.fb_drop[:, active] @ tau
@@ -124,8 +189,23 @@ class CatenarySolver(ABC):
 
 
 def locate_all(mesh, xs) -> list[tuple[int, np.ndarray, np.ndarray]]:
-    """Per position: (element, free dofs, Hermite weights) of the CW; fixed dofs
-    get index 0 and weight 0 so every solver can use them unmasked."""
+    """Contact-point locations ``(element, dofs, weights)`` on the CW, one per position.
+
+    Fixed dofs get index 0 and weight 0, so every solver can use them unmasked.
+
+    Parameters
+    ----------
+    mesh : plant.mesh.Mesh
+        The FE mesh.
+    xs : array_like, shape (n,)
+        Positions along the line (m).
+
+    Returns
+    -------
+    list of tuple
+        Per position: the CW element index (int), its four free dofs
+        (ndarray of int, shape (4,)) and their Hermite weights (ndarray, shape (4,)).
+    """
     e, idx, w = mesh.cw_elements(xs)
     fixed = idx < 0
     idx, w = np.where(fixed, 0, idx), np.where(fixed, 0.0, w)

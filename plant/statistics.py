@@ -78,7 +78,7 @@ def _signal(name: str, x) -> np.ndarray:
 
 
 def _filtfilt(sos: np.ndarray, x: np.ndarray, what: str, f_low: float, dt: float) -> np.ndarray:
-    """sosfiltfilt with an odd extension of PAD_PERIODS periods of ``f_low``.
+    """Apply ``sosfiltfilt`` with an odd extension of PAD_PERIODS periods of ``f_low``.
 
     scipy's default extension (3 × 2 × sections + 3 samples) is too short for
     a low band edge: the start-up transient of the filter then lands in the
@@ -122,9 +122,11 @@ def _is_zero(value: float, scale: float) -> bool:
 
 
 def _ratio(num: float, den: float, scale: float) -> float:
-    """``num / den``, or nan if ``den`` (a σ or an RMS, in the units of ``scale``) is zero
-    relative to ``scale`` (round-off). Never pass a power of a σ as ``den``: test the σ
-    itself (see :func:`_moments`)."""
+    """Return ``num / den``, or nan if ``den`` is zero relative to ``scale``.
+
+    ``den`` is a σ or an RMS, in the units of ``scale``; zero means round-off.
+    Never pass a power of a σ as ``den``: test the σ itself (see :func:`_moments`).
+    """
     return float("nan") if _is_zero(den, scale) else float(num / den)
 
 

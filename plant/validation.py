@@ -71,8 +71,10 @@ class Case:
             else None
 
     def verdicts(self) -> dict[str, str]:
-        """Quantity -> ``"pass"``, ``"FAIL"`` or ``"n/a"`` (no band at this speed);
-        band edges are inclusive, with 1e-9 for round-off."""
+        """Quantity -> ``"pass"``, ``"FAIL"`` or ``"n/a"`` (no band at this speed).
+
+        Band edges are inclusive, with 1e-9 for round-off.
+        """
         bands = self.bands
         out = {}
         for q in QUANTITIES:
