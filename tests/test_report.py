@@ -75,9 +75,18 @@ def score_row(speed, u, draw, label, online, nrmse_dyn, head_pct=0.0, case="defa
     return row
 
 
+def told_cases(*hardware):
+    """Sensor cases told and not told, named as the studies config names them."""
+    return [(c + suffix, told) for c in hardware
+            for suffix, told in (("", True), (findings.NOT_TOLD, False))]
+
+
 def robustness_scores(speeds=(250.0, 300.0), levels=(0.0, 10.0), draws=12, labels=LABELS,
-                      base=None, seed=7, cases=("default",), tolds=(True,)):
-    """Scores whose error is ``base[label]`` plus the draw's head-mass floor plus noise."""
+                      base=None, seed=7, cases=(("default", True),)):
+    """Scores whose error is ``base[label]`` plus the draw's head-mass floor plus noise.
+
+    ``cases``: (sensor_case, sensor_told) pairs.
+    """
     rng = np.random.default_rng(seed)
     base = base or {k: 0.04 + 0.02 * i for i, k in enumerate(labels)}
     rows = []
@@ -85,12 +94,11 @@ def robustness_scores(speeds=(250.0, 300.0), levels=(0.0, 10.0), draws=12, label
         heads = {d: (u if d < 0 else rng.uniform(-u, u)) for d in range(-1, draws)}
         for speed in speeds:
             for d, head in heads.items():
-                for case in cases:
-                    for told in tolds:
-                        for label, online in labels.items():
-                            err = base[label] + abs(head) / 100 + rng.uniform(0, 0.005)
-                            rows.append(score_row(speed, u, d, label, online, err, head, case,
-                                                  told, rng))
+                for case, told in cases:
+                    for label, online in labels.items():
+                        err = base[label] + abs(head) / 100 + rng.uniform(0, 0.005)
+                        rows.append(score_row(speed, u, d, label, online, err, head, case,
+                                              told, rng))
     return pd.DataFrame(rows)
 
 
@@ -180,28 +188,54 @@ def test_limit_without_model_error_names_the_band():
                and "sensor dominates" in r["limit"] for r in recs)
 
 
+def _sensor_meta(cases):
+    """A sensors-study meta whose resolved config lists each case's real and declared sensor."""
+    m = meta("sensors")
+    real = {"rate=500Hz": {"rate_hz": 500.0}, "rate=2000Hz": {"rate_hz": 2000.0},
+            "aa=off": {"aa_order": 0}, "declared≠real": {"aa_order": 2, "noise_rms": 0.2}}
+    m["config"] = {"cases": [
+        {"label": name, "real": {**m["sensor"], **real.get(findings.hardware(name), {})},
+         "declared": m["sensor"] if "≠" in name else
+         {**m["sensor"], **real.get(findings.hardware(name), {})}, "told": told}
+        for name, told in cases]}
+    return m
+
+
+def _sensor_scores(cases, level):
+    scores = robustness_scores(levels=(5.0,), cases=cases, draws=4)
+    hw = scores["sensor_case"].map(findings.hardware)
+    scores["nrmse_dyn"] = (scores["nrmse_dyn"] - scores["head_mass_err_pct"].abs() / 100
+                           + hw.map(level))
+    return scores
+
+
 def test_sensor_requirement_names_the_cheapest_case():
-    cases = ("default", "rate=500Hz", "rate=2000Hz", "aa=off")
-    scores = robustness_scores(levels=(5.0,), cases=cases, tolds=(True, False), draws=4)
-    level = {"default": 0.0, "rate=500Hz": 0.2, "rate=2000Hz": 0.0, "aa=off": 0.04}
-    scores["nrmse_dyn"] = scores["nrmse_dyn"] - scores["head_mass_err_pct"].abs() / 100 \
-        + scores["sensor_case"].map(level)
-    text = findings.sensor_requirements(scores, meta()["sensor"], targets=(0.06, 0.10, 0.001))
-    # base errors: akf 0.04, uio 0.06, akf-rts 0.08, gplfm 0.10 (+ <0.005 noise)
-    assert "online, the cheapest case is aa=off" not in text[0]  # 0.08 > 0.06
-    assert "online, the cheapest case is default with akf" in text[0]
-    assert "offline" in text[0] and "no case meets it offline" in text[0]
-    assert "offline, the cheapest case is aa=off with akf-rts" not in text[1]
+    cases = told_cases("default", "rate=500Hz", "rate=2000Hz", "aa=off")
+    cases += [("declared≠real", True)]
+    level = {"default": 0.01, "rate=500Hz": 0.2, "rate=2000Hz": 0.0, "aa=off": 0.04,
+             "declared≠real": -0.04}
+    scores = _sensor_scores(cases, level)
+    text = findings.sensor_requirements(scores, _sensor_meta(cases), targets=(0.06, 0.10, 0.001))
+    # base errors: akf 0.04, uio 0.06, akf-rts 0.08, gplfm 0.10 (+ <0.005 noise); the
+    # mis-declared case would be cheapest and best but is no candidate
+    assert "declared≠real" not in " ".join(text)
+    assert "online, the cheapest case is default with akf (" in text[0]
+    assert "no case meets it offline (best: rate=2000Hz with akf-rts" in text[0]
+    assert "online, the cheapest case is aa=off with akf" in text[1]
     assert "offline, the cheapest case is default with akf-rts" in text[1]
     assert "no case meets it online (best:" in text[2]
 
 
-def test_sensor_cost_orders_rate_then_filter_then_noise():
-    d = meta()["sensor"]
-    order = sorted(["default", "rate=2000Hz", "aa=off", "noise=0.2", "rate=500Hz"],
-                   key=lambda c: findings.sensor_cost(c, d))
-    assert order == ["rate=500Hz", "aa=off", "noise=0.2", "default", "rate=2000Hz"]
-    assert findings.sensor_cost("declared≠real", d) == findings.sensor_cost("default", d)
+def test_sensor_cases_from_labels_without_a_resolved_config():
+    m = meta("sensors")
+    m["sensor"]["bias"] = 0.0
+    names = ["default", "rate=2000Hz", "aa=off", "aa=order2", "noise=0.2", "rate=500Hz",
+             "bias=0.5 (not told)", "aa=100Hz"]
+    sensors = findings.case_sensors(m, names)
+    order = sorted(names, key=lambda c: (findings.sensor_cost(sensors[c]["real"]), c))
+    assert order == ["rate=500Hz", "aa=off", "aa=order2", "noise=0.2", "bias=0.5 (not told)",
+                     "aa=100Hz", "default", "rate=2000Hz"]
+    assert all(v["true_declared"] for v in sensors.values())
 
 
 # ---- spectra ---------------------------------------------------------------------------
@@ -286,16 +320,17 @@ def test_speeds_study_has_no_uncertainty_section(tmp_path):
 
 
 def test_sensors_study_shows_the_sensor_section_second(tmp_path):
-    cases = ("default", "rate=2000Hz", "aa=off")
-    store = FakeStore(meta("sensors"), robustness_scores(levels=(5.0,), cases=cases,
-                                                         tolds=(True, False), draws=3),
+    cases = told_cases("default", "rate=2000Hz", "aa=off") + [("declared≠real", True)]
+    store = FakeStore(_sensor_meta(cases), robustness_scores(levels=(5.0,), cases=cases, draws=3),
                       series=series())
     html = report.export(tmp_path, store)["index"].read_text("utf-8")
     ids = re.findall(r'<section id="([^"]+)"', html)
     assert ids[:3] == ["recommendation", "sensors", "ranking"]
     assert "For a p95 dynamic NRMSE of 0.05 or less at every speed" in html
     assert "estimators told the sensor" in html
-    _check_pngs(html)
+    assert len(_check_pngs(html)) == 6  # sensor cases, speed, head mass, 2 records, transfer
+    rows = re.findall(r'<th id="T_sensorcases_level0_row\d+"[^>]*>([^<]*)</th>', html)
+    assert rows == ["aa=off", "declared≠real", "default", "rate=2000Hz"]
 
 
 def test_page_with_every_task_failed(tmp_path):

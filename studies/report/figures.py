@@ -225,13 +225,15 @@ def transfer(entries: list[dict]) -> tuple[str | None, list[dict]]:
     return data_uri(fig), notes
 
 
-def sensor_cases(table: pd.DataFrame) -> str | None:
+def sensor_cases(table: pd.DataFrame, order: list) -> str | None:
     """Worst-over-speeds p95 dynamic NRMSE per sensor case and estimator, told and not told.
 
     Parameters
     ----------
     table : DataFrame
         :func:`studies.report.findings.sensor_table` output.
+    order : list of str
+        The hardware cases along the x axis, in this order (cheapest first).
 
     Returns
     -------
@@ -241,16 +243,15 @@ def sensor_cases(table: pd.DataFrame) -> str | None:
     if table.empty:
         return None
     tolds = sorted(table["sensor_told"].unique(), reverse=True)
-    cases = sorted(table["sensor_case"].unique())
-    fig, axes = _figure(max(6.0, 0.9 * len(cases) * len(tolds) + 2), 3.2, 1, len(tolds),
+    fig, axes = _figure(max(6.0, 0.5 * len(order) * len(tolds) + 2), 3.4, 1, len(tolds),
                         sharey=True)
     for ax, told in zip(axes[0], tolds, strict=True):
-        sns.pointplot(data=table[table["sensor_told"] == told], x="sensor_case", y="p95",
-                      hue="label", order=cases, ax=ax, linestyle="none", marker="o",
+        sns.pointplot(data=table[table["sensor_told"] == told], x="hardware", y="p95",
+                      hue="label", order=order, ax=ax, linestyle="none", marker="o",
                       dodge=0.3, palette=_palette(table["label"].unique()))
         ax.set(title="told the sensor" if told else "not told the sensor", xlabel="",
                ylabel="p95 " + _LABEL + " (worst speed)")
-        ax.tick_params(axis="x", labelrotation=20)
+        ax.tick_params(axis="x", labelrotation=60, labelsize="small")
         ax.legend(fontsize="x-small")
     return data_uri(fig)
 

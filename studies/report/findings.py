@@ -151,42 +151,100 @@ def recommend(scores: pd.DataFrame) -> list[dict]:
     return out
 
 
-def sensor_cost(case: str, default: dict) -> tuple:
-    """Sort key of a sensor case from cheapest to dearest.
+#: Suffix the studies config gives a case's not-told twin (``studies.config.NOT_TOLD``).
+NOT_TOLD = " (not told)"
 
-    A case names its departures from the default sensor as comma-separated
-    ``key=value`` tokens (``rate=2000Hz``, ``aa=off`` or ``aa=<order>``,
-    ``noise=0.2``); tokens without ``=`` (``declared≠real``) describe what the
-    estimator is told, not the hardware, and cost nothing. Cheaper means a
-    lower sample rate, then a simpler anti-alias filter, then more noise.
+
+def hardware(case: str) -> str:
+    """The sensor case a row's hardware is, its not-told suffix removed.
 
     Parameters
     ----------
     case : str
-        The ``sensor_case`` value.
-    default : dict
-        The default sensor's fields (``meta()["sensor"]``).
+        A ``sensor_case`` value.
 
     Returns
     -------
-    tuple
-        ``(rate_hz, aa_order, -noise_rms)``.
+    str
     """
-    spec = {"rate_hz": float(default.get("rate_hz", 1000.0)),
-            "aa_order": float(default.get("aa_order", 4)),
-            "noise_rms": float(default.get("noise_rms", 0.05))}
-    for token in case.split(","):
+    return case.removesuffix(NOT_TOLD)
+
+
+def _parsed(label: str, default: dict) -> dict:
+    # no resolved cases in the meta: read the departures the label names
+    keys = {"rate": "rate_hz", "noise": "noise_rms", "bias": "bias"}
+    spec = dict(default)
+    for token in hardware(label).split(","):
         key, sep, value = token.strip().partition("=")
-        if not sep:
-            continue
         value = value.strip().lower().removesuffix("hz")
-        if key == "rate":
-            spec["rate_hz"] = float(value)
-        elif key == "aa":
-            spec["aa_order"] = 0.0 if value == "off" else float(value)
-        elif key == "noise":
-            spec["noise_rms"] = float(value)
-    return spec["rate_hz"], spec["aa_order"], -spec["noise_rms"]
+        try:
+            if key == "aa" and value == "off":
+                spec["aa_order"] = 0
+            elif key == "aa" and value.startswith("order"):
+                spec["aa_order"] = int(value.removeprefix("order"))
+            elif sep and key in keys:
+                spec[keys[key]] = float(value)
+        except ValueError:
+            continue
+    return spec
+
+
+def case_sensors(meta: dict, cases) -> dict[str, dict]:
+    """Real sensor fields and whether they are declared truly, per sensor case.
+
+    From the resolved configuration (``meta["config"]["cases"]``: ``label``,
+    ``real``, ``declared``) where it lists the case, else from the case label's
+    ``key=value`` tokens (``rate=500Hz``, ``aa=off``, ``aa=order2``,
+    ``noise=0.2``, ``bias=0.1``) applied to the default sensor
+    (``meta["sensor"]``).
+
+    Parameters
+    ----------
+    meta : dict
+        ``store.meta()``.
+    cases : iterable of str
+        The ``sensor_case`` values.
+
+    Returns
+    -------
+    dict
+        case -> ``{"real": dict, "true_declared": bool}``.
+    """
+    config = {c.get("label"): c for c in (meta.get("config") or {}).get("cases", [])
+              if isinstance(c, dict)}
+    default = dict(meta.get("sensor") or {})
+    out = {}
+    for case in cases:
+        if case in config and "real" in config[case]:
+            real = dict(config[case]["real"])
+            declared = config[case].get("declared", real)
+            out[case] = {"real": real, "true_declared": dict(declared) == real}
+        else:
+            out[case] = {"real": _parsed(case, default), "true_declared": True}
+    return out
+
+
+def sensor_cost(real: dict) -> tuple:
+    """Sort key of a sensor from cheapest to dearest.
+
+    Cheaper means a lower sample rate, then a simpler anti-alias filter
+    (lower order; 0 is none), then more noise, then more bias. Cutoff
+    frequencies and quantisation do not enter: they cost about the same.
+
+    Parameters
+    ----------
+    real : dict
+        Sensor fields (``rate_hz``, ``aa_order``, ``noise_rms``, ``bias``;
+        missing ones count as 0).
+
+    Returns
+    -------
+    tuple of float
+        ``(rate_hz, aa_order, -noise_rms, -bias)``.
+    """
+    def get(key):
+        return float(real.get(key) or 0.0)
+    return get("rate_hz"), get("aa_order"), -get("noise_rms"), -abs(get("bias"))
 
 
 def sensor_table(scores: pd.DataFrame) -> pd.DataFrame:
@@ -201,52 +259,57 @@ def sensor_table(scores: pd.DataFrame) -> pd.DataFrame:
     -------
     DataFrame
         At the study's highest uncertainty level, columns ``sensor_case,
-        sensor_told, label, online, p95`` (the largest per-speed p95).
+        hardware`` (:func:`hardware`), ``sensor_told, label, online, p95``
+        (the largest per-speed p95).
     """
     rows = select(scores, uncertainty_pct=float(scores["uncertainty_pct"].max()))
     out = []
     for (case, told), group in rows.groupby(["sensor_case", "sensor_told"], sort=True):
         ranks = per_label(group)
         for label, sub in ranks.groupby("label", sort=True):
-            out.append({"sensor_case": case, "sensor_told": bool(told), "label": label,
-                        "online": bool(sub["online"].iloc[0]), "p95": float(sub["p95"].max())})
-    return pd.DataFrame(out, columns=["sensor_case", "sensor_told", "label", "online", "p95"])
+            out.append({"sensor_case": case, "hardware": hardware(case), "sensor_told": bool(told),
+                        "label": label, "online": bool(sub["online"].iloc[0]),
+                        "p95": float(sub["p95"].max())})
+    return pd.DataFrame(out, columns=["sensor_case", "hardware", "sensor_told", "label",
+                                      "online", "p95"])
 
 
 def _told(told: bool) -> str:
     return "told the sensor" if told else "not told the sensor"
 
 
-def _requirement(table, online, target, default) -> str:
+def _requirement(table, online, target, sensors) -> str:
     kind = "online" if online else "offline"
     sub = table[(table["online"] == online) & table["p95"].notna()]
+    sub = sub[[sensors[c]["true_declared"] for c in sub["sensor_case"]]]
     if sub.empty:
         return f"no {kind} estimator ran"
     ok = sub[sub["p95"] <= target]
     if ok.empty:
         best = sub.sort_values(["p95", "sensor_case", "label"], kind="stable").iloc[0]
-        return (f"no case meets it {kind} (best: {best['sensor_case']} with {best['label']}, "
+        return (f"no case meets it {kind} (best: {best['hardware']} with {best['label']}, "
                 f"{_told(best['sensor_told'])}, {best['p95']:.3f})")
-    ok = ok.assign(cost=[sensor_cost(c, default) for c in ok["sensor_case"]])
+    ok = ok.assign(cost=[sensor_cost(sensors[c]["real"]) for c in ok["sensor_case"]])
     best = ok.sort_values(["cost", "p95", "label"], kind="stable").iloc[0]
-    return (f"{kind}, the cheapest case is {best['sensor_case']} with {best['label']} "
+    return (f"{kind}, the cheapest case is {best['hardware']} with {best['label']} "
             f"({_told(best['sensor_told'])}, {best['p95']:.3f})")
 
 
-def sensor_requirements(scores: pd.DataFrame, default_sensor: dict,
-                        targets=TARGETS) -> list[str]:
+def sensor_requirements(scores: pd.DataFrame, meta: dict, targets=TARGETS) -> list[str]:
     """One sentence per target: the cheapest sensor case that meets it, online and offline.
 
     A case meets a target for an estimator when its p95 dynamic NRMSE is at
     or below the target at every speed (:func:`sensor_table`); cases are
-    ordered by :func:`sensor_cost`, ties by the error.
+    ordered by :func:`sensor_cost` of their real sensor, ties by the error.
+    Cases whose declared sensor is not the real one answer another question
+    (a wrong data sheet) and are not candidates.
 
     Parameters
     ----------
     scores : DataFrame
         ``store.scores()`` of a sensors study.
-    default_sensor : dict
-        The default sensor's fields (``meta()["sensor"]``).
+    meta : dict
+        ``store.meta()`` (resolved cases, default sensor; see :func:`case_sensors`).
     targets : sequence of float
         Dynamic-NRMSE targets.
 
@@ -255,6 +318,7 @@ def sensor_requirements(scores: pd.DataFrame, default_sensor: dict,
     list of str
     """
     table = sensor_table(scores)
+    sensors = case_sensors(meta, table["sensor_case"].unique())
     return [f"For a p95 dynamic NRMSE of {t:g} or less at every speed: "
-            f"{_requirement(table, True, t, default_sensor)}; "
-            f"{_requirement(table, False, t, default_sensor)}." for t in targets]
+            f"{_requirement(table, True, t, sensors)}; "
+            f"{_requirement(table, False, t, sensors)}." for t in targets]

@@ -130,13 +130,14 @@ def _case_text(case: dict, n_draws: int) -> str:
 
 def _sensor_section(scores: pd.DataFrame, meta: dict) -> dict:
     table = findings.sensor_table(scores)
-    pivot = table.pivot_table(index="sensor_case", columns=["label", "sensor_told"], values="p95")
-    default = meta.get("sensor", {})
-    order = sorted(table["sensor_case"].unique(),
-                   key=lambda c: (findings.sensor_cost(c, default), c))
-    return {"sentences": findings.sensor_requirements(scores, default),
+    sensors = findings.case_sensors(meta, table["sensor_case"].unique())
+    cost = {findings.hardware(c): findings.sensor_cost(v["real"]) for c, v in sensors.items()}
+    pivot = table.pivot_table(index="hardware", columns=["label", "sensor_told"], values="p95")
+    order = sorted(pivot.index, key=lambda c: (cost[c], c))
+    pivot.index.name = "sensor case"
+    return {"sentences": findings.sensor_requirements(scores, meta),
             "table": html_table(pivot.reindex(order), "sensorcases", gradient=list(pivot.columns)),
-            "figure": figures.sensor_cases(table), "order": order}
+            "figure": figures.sensor_cases(table, order)}
 
 
 def _speed_sections(summ, series, case) -> list[dict]:
