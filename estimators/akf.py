@@ -85,8 +85,6 @@ Known failure modes
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from plant import Pantograph
@@ -94,46 +92,25 @@ from plant.sensors import Accelerometer
 
 from . import _kalman
 from . import _validate as check
+from ._kalman_model import AugmentedModel, augmented_model
 from .base import Estimate, ForceEstimator, TrainingData
+
+__all__ = ["AugmentedKalmanFilter", "AugmentedModel", "random_walk_model", "DUMMY_FORCE",
+           "PRIOR_FORCE_STD", "METHODS"]
 
 #: Dummy-measurement default, as a force: ``dummy_std = DUMMY_FORCE / k_N``.
 DUMMY_FORCE = 200.0
-
-
-@dataclass(frozen=True)
-class AugmentedModel:
-    """A pantograph augmented with a force model, continuous and discrete.
-
-    Attributes
-    ----------
-    a, g, qc : ndarray
-        Continuous model ``s' = a s + g w``, ``E[w w'] = qc δ``.
-    h : ndarray
-        Measurement matrix (acceleration rows, then the dummy row if any).
-    f, q : ndarray
-        Exact discretisation at ``dt``.
-    r : ndarray
-        Measurement noise covariance.
-    force_index : int
-        Index of ``p`` in the augmented state.
-    n_plant : int
-        Number of pantograph states (2N).
-    """
-
-    a: np.ndarray
-    g: np.ndarray
-    qc: np.ndarray
-    h: np.ndarray
-    f: np.ndarray
-    q: np.ndarray
-    r: np.ndarray
-    force_index: int
-    n_plant: int
+#: Std of the force deviation in the wide prior of the first sample (N): the
+#: contact force's std in operation is 26-40 N (EN 50318:2002 bands at 250 and
+#: 300 km/h; 27.1 and 34.7 N in the README's validation table); 50 N covers it.
+PRIOR_FORCE_STD = 50.0
 
 
 def random_walk_model(model: Pantograph, dt: float, *, force_rw_std: float,
-                      acc_noise_std: float, dummy_std: float | None) -> AugmentedModel:
-    """The AKF model: pantograph + random-walk force, with or without the dummy row.
+                      acc_noise_std: float | None, dummy_std: float | None,
+                      sensor: Accelerometer | None = None,
+                      prior: bool = False) -> AugmentedModel:
+    """The AKF model: pantograph (+ anti-alias filters) + random-walk force.
 
     Parameters
     ----------
@@ -143,33 +120,26 @@ def random_walk_model(model: Pantograph, dt: float, *, force_rw_std: float,
         Sample time (s).
     force_rw_std : float
         Random-walk intensity of ``p`` (N/sqrt(s)).
-    acc_noise_std : float
-        Accelerometer noise std (m/s²).
+    acc_noise_std : float or None
+        Accelerometer noise std (m/s²); ``None``: the sensor's data sheet
+        (0.05 m/s² without a sensor).
     dummy_std : float or None
         Std of the dummy deflection measurement (m); ``None``: no dummy row
         (the pair is then not observable; for the observability tests).
+    sensor : Accelerometer, optional
+        Its anti-alias filter states go into the model.
+    prior : bool
+        Also compute the wide prior (``AugmentedModel.prior``): the stationary
+        covariance of the chain when the random walk is replaced by a
+        first-order Gauss-Markov force with std :data:`PRIOR_FORCE_STD` and
+        the same intensity (correlation time ``2 σ² / q``: over times short
+        against it the two forces have the same increments).
     """
-    a, b, c, d = model.matrices()
-    n = a.shape[0]
-    nm = model.n
-    aa = np.zeros((n + 1, n + 1))
-    aa[:n, :n] = a
-    aa[:n, n] = b[:, 0]
-    g = np.zeros((n + 1, 1))
-    g[n, 0] = 1.0
-    qc = np.array([[force_rw_std ** 2]])
-    f, q = _kalman.van_loan(aa, g, qc, dt)
-    h = np.zeros((2, n + 1))
-    h[:, :n] = c
-    h[:, n] = d[:, 0]
-    rdiag = [acc_noise_std ** 2] * 2
-    if dummy_std is not None:
-        row = np.zeros((1, n + 1))
-        row[0, nm - 1], row[0, nm - 2] = 1.0, -1.0  # y_N - y_{N-1}
-        h = np.vstack([h, row])
-        rdiag.append(dummy_std ** 2)
-    return AugmentedModel(a=aa, g=g, qc=qc, h=h, f=f, q=q, r=np.diag(rdiag),
-                          force_index=n, n_plant=n)
+    q = float(force_rw_std) ** 2
+    tau = 2.0 * PRIOR_FORCE_STD ** 2 / q
+    return augmented_model(model, dt, force_a=[[0.0]], force_g=[[1.0]], force_qc=q,
+                           sensor=sensor, acc_noise_std=acc_noise_std, dummy_std=dummy_std,
+                           prior_force=[[-1.0 / tau]] if prior else None)
 
 
 #: Values of the ``method`` parameter.
@@ -184,23 +154,28 @@ class AugmentedKalmanFilter(ForceEstimator):
     ----------
     force_rw_std : float
         Random-walk intensity of the force deviation (N/sqrt(s)).
-    acc_noise_std : float
-        Accelerometer white-noise std, both channels (m/s²).
+    acc_noise_std : float or None
+        Accelerometer white-noise std, both channels (m/s²). ``None``: from
+        the sensor's data sheet given to ``fit`` (noise and quantisation), or
+        0.05 m/s² without one; a value overrides the data sheet.
     dummy_std : float or None
         Std of the dummy zero measurement of the head-suspension deflection
         ``y_N - y_{N-1}`` (m). ``None``: ``200 N / k_N``.
     method : {"fast", "filterpy"}
-        ``"fast"``: steady-state gain, vectorised LTI recursion.
-        ``"filterpy"``: filterpy's predict/update loop (same result, slow).
+        ``"fast"``: exact start-up, then the steady-state gain as a vectorised
+        LTI recursion. ``"filterpy"``: filterpy's predict/update loop from the
+        same prior (same result, slow).
 
     Attributes
     ----------
     kalman_ : estimators._kalman.SteadyStateKalman
-        The steady-state design (gain, covariances).
+        The design (steady-state gain, covariances, prior, start-up gains).
     augmented_ : AugmentedModel
-        The augmented model.
+        The augmented model (with the sensor's filter states if given one).
     dummy_std_ : float
         The dummy std used (m).
+    acc_noise_var_ : ndarray, shape (2,)
+        Measurement-noise variance assumed per channel (m²/s⁴).
     """
 
     tags = {
@@ -208,12 +183,13 @@ class AugmentedKalmanFilter(ForceEstimator):
         "uses_prior": True,
         "needs_training": False,
         "stochastic": False,
+        "uses_sensor": True,
         "reference": "Lourens et al. 2012 (MSSP 27); Naets, Cuadrado & Desmet 2015 (MSSP 50-51)",
     }
 
     _smoother = False
 
-    def __init__(self, force_rw_std: float = 50.0, acc_noise_std: float = 0.05,
+    def __init__(self, force_rw_std: float = 50.0, acc_noise_std: float | None = None,
                  dummy_std: float | None = None, method: str = "fast"):
         self.force_rw_std = force_rw_std
         self.acc_noise_std = acc_noise_std
@@ -223,17 +199,20 @@ class AugmentedKalmanFilter(ForceEstimator):
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
         q = check.positive("force_rw_std", self.force_rw_std)
-        r = check.positive("acc_noise_std", self.acc_noise_std)
+        r = None if self.acc_noise_std is None else check.positive("acc_noise_std",
+                                                                   self.acc_noise_std)
         check.option("method", self.method, METHODS)
         if self.dummy_std is None:
             dummy = DUMMY_FORCE / model.stiffness[-1]
         else:
             dummy = check.positive("dummy_std", self.dummy_std)
-        aug = random_walk_model(model, dt, force_rw_std=q, acc_noise_std=r, dummy_std=dummy)
-        self.kalman_ = _kalman.SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r,
-                                                        smoother=self._smoother)
+        aug = random_walk_model(model, dt, force_rw_std=q, acc_noise_std=r, dummy_std=dummy,
+                                sensor=sensor, prior=True)
+        self.kalman_ = _kalman.SteadyStateKalman.design(
+            aug.f, aug.h, aug.q, aug.r, prior=aug.prior, smoother=self._smoother)
         self.augmented_ = aug
         self.dummy_std_ = dummy
+        self.acc_noise_var_ = np.diag(aug.r)[:2].copy()
 
     def _estimate(self, acc: np.ndarray, static_force: float) -> Estimate:
         ss, aug = self.kalman_, self.augmented_
@@ -241,11 +220,9 @@ class AugmentedKalmanFilter(ForceEstimator):
         i, n = aug.force_index, aug.n_plant
         if check.option("method", self.method, METHODS) == "fast":
             if self._smoother:
-                _, x = ss.filter_smooth(z)
-                var = ss.smoothed_variance(z.shape[0], i)
+                x, var = ss.smooth(z, index=i)
             else:
-                x, _ = ss.filter(z)
-                var = np.full(z.shape[0], ss.P_post[i, i])
+                x, var = ss.filter(z, index=i)
         else:
             x_post, p_post, x_s, p_s = ss.reference(z, smoother=self._smoother)
             x, p = (x_s, p_s) if self._smoother else (x_post, p_post)

@@ -73,11 +73,8 @@ class AugmentedKalmanSmoother(AugmentedKalmanFilter):
         The dummy std used (m).
     """
 
-    tags = {
+    tags = {  # the rest (uses_prior, uses_sensor, ...) is inherited from akf
         "online": False,
-        "uses_prior": True,
-        "needs_training": False,
-        "stochastic": False,
         "reference": "Rauch, Tung & Striebel 1965 (AIAA J 3); Naets et al. 2015 (MSSP 50-51)",
     }
 

@@ -84,7 +84,8 @@ from plant.sensors import Accelerometer
 
 from . import _kalman
 from . import _validate as check
-from .akf import METHODS, AugmentedModel
+from ._kalman_model import AugmentedModel, augmented_model
+from .akf import METHODS
 from .base import Estimate, ForceEstimator, TrainingData
 
 #: Seed of the synthetic training record used when ``fit`` gets no training data.
@@ -123,24 +124,20 @@ def matern_state_space(nu: float, length_scale: float, force_std: float):
 
 
 def latent_force_model(model: Pantograph, dt: float, *, nu: float, length_scale: float,
-                       force_std: float, acc_noise_std: float) -> AugmentedModel:
-    """Pantograph states augmented with a Matérn force, discretised exactly."""
-    a, b, c, d = model.matrices()
-    n = a.shape[0]
+                       force_std: float, acc_noise_std: float | None,
+                       sensor: Accelerometer | None = None,
+                       prior: bool = False) -> AugmentedModel:
+    """Pantograph (+ anti-alias filters) augmented with a Matérn force, discretised exactly.
+
+    ``prior=True`` also returns the wide prior of the first sample: the
+    stationary covariance of the joint model (the Matérn force is
+    stationary, so this is the distribution of the state of a record switched
+    on at a random instant in operation, under the model).
+    """
     fg, lg, qg = matern_state_space(nu, length_scale, force_std)
-    r = fg.shape[0]
-    aa = np.zeros((n + r, n + r))
-    aa[:n, :n] = a
-    aa[:n, n] = b[:, 0]
-    aa[n:, n:] = fg
-    g = np.zeros((n + r, 1))
-    g[n:] = lg
-    f, q = _kalman.van_loan(aa, g, [[qg]], dt)
-    h = np.zeros((2, n + r))
-    h[:, :n] = c
-    h[:, n] = d[:, 0]
-    return AugmentedModel(a=aa, g=g, qc=np.array([[qg]]), h=h, f=f, q=q,
-                          r=acc_noise_std ** 2 * np.eye(2), force_index=n, n_plant=n)
+    return augmented_model(model, dt, force_a=fg, force_g=lg, force_qc=qg, sensor=sensor,
+                           acc_noise_std=acc_noise_std, dummy_std=None,
+                           prior_force=fg if prior else None)
 
 
 class GaussianProcessLatentForce(ForceEstimator):
@@ -155,8 +152,10 @@ class GaussianProcessLatentForce(ForceEstimator):
         GP length scale ℓ (s); ``None``: maximum likelihood.
     force_std : float or None
         GP standard deviation σ_f (N); ``None``: maximum likelihood.
-    acc_noise_std : float
-        Accelerometer white-noise std, both channels (m/s²), fixed.
+    acc_noise_std : float or None
+        Accelerometer white-noise std, both channels (m/s²), fixed. ``None``:
+        from the sensor's data sheet given to ``fit`` (noise and
+        quantisation), or 0.05 m/s² without one; a value overrides it.
     training_seed : int
         Seed of ``synthetic_training`` when ``fit`` gets no training data.
     method : {"fast", "filterpy"}
@@ -183,11 +182,12 @@ class GaussianProcessLatentForce(ForceEstimator):
         "uses_prior": True,
         "needs_training": True,
         "stochastic": False,
+        "uses_sensor": True,
         "reference": "Nayek, Chakraborty & Narasimhan 2019 (MSSP 128)",
     }
 
     def __init__(self, nu: float = 2.5, length_scale: float | None = None,
-                 force_std: float | None = None, acc_noise_std: float = 0.05,
+                 force_std: float | None = None, acc_noise_std: float | None = None,
                  training_seed: int = TRAINING_SEED, method: str = "fast"):
         self.nu = nu
         self.length_scale = length_scale
@@ -197,17 +197,20 @@ class GaussianProcessLatentForce(ForceEstimator):
         self.method = method
 
     # ------------------------------------------------------------------ fit
-    def _design(self, model, dt, length_scale, force_std, smoother=True):
+    def _design(self, model, dt, length_scale, force_std, smoother=True, sensor=None):
+        noise = None if self.acc_noise_std is None else float(self.acc_noise_std)
         aug = latent_force_model(model, dt, nu=self.nu, length_scale=length_scale,
-                                 force_std=force_std, acc_noise_std=float(self.acc_noise_std))
+                                 force_std=force_std, acc_noise_std=noise, sensor=sensor,
+                                 prior=True)
         return aug, _kalman.SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r,
-                                                     smoother=smoother)
+                                                     prior=aug.prior, smoother=smoother)
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
         if self.nu not in (1.5, 2.5):
             raise ValueError(f"nu must be 1.5 or 2.5, got {self.nu!r}")
-        check.positive("acc_noise_std", self.acc_noise_std)
+        if self.acc_noise_std is not None:
+            check.positive("acc_noise_std", self.acc_noise_std)
         check.option("method", self.method, METHODS)
         check.integer("training_seed", self.training_seed, 0)
         fixed_l = None if self.length_scale is None else check.positive("length_scale",
@@ -220,15 +223,17 @@ class GaussianProcessLatentForce(ForceEstimator):
             if training is None:
                 from .training import synthetic_training
 
-                training = synthetic_training(model, dt, seed=int(self.training_seed))
+                training = synthetic_training(model, dt, seed=int(self.training_seed),
+                                              sensor=sensor)
             fixed_l, fixed_s = self._maximise(model, dt, np.asarray(training.acc, dtype=float),
-                                              fixed_l, fixed_s)
+                                              fixed_l, fixed_s, sensor)
         self.length_scale_ = float(fixed_l)
         self.force_std_ = float(fixed_s)
         self.augmented_, self.kalman_ = self._design(model, dt, self.length_scale_,
-                                                     self.force_std_)
+                                                     self.force_std_, sensor=sensor)
+        self.acc_noise_var_ = np.diag(self.augmented_.r)[:2].copy()
 
-    def _maximise(self, model, dt, acc, fixed_l, fixed_s):
+    def _maximise(self, model, dt, acc, fixed_l, fixed_s, sensor=None):
         """Maximum likelihood over the free ones of (log ℓ, log σ_f)."""
         bounds_all = [(np.log(2.0 * dt), np.log(10.0)), (np.log(0.1), np.log(1e4))]
         free = [fixed_l is None, fixed_s is None]
@@ -241,7 +246,7 @@ class GaussianProcessLatentForce(ForceEstimator):
             self.n_evaluations_ += 1
             ell, sig = unpack(theta)
             try:
-                _, ss = self._design(model, dt, ell, sig, smoother=False)
+                _, ss = self._design(model, dt, ell, sig, smoother=False, sensor=sensor)
                 value = -ss.log_likelihood(acc)
             except ValueError:
                 return 1e300
@@ -266,8 +271,7 @@ class GaussianProcessLatentForce(ForceEstimator):
         ss, aug = self.kalman_, self.augmented_
         i, n = aug.force_index, aug.n_plant
         if check.option("method", self.method, METHODS) == "fast":
-            _, x = ss.filter_smooth(acc)
-            var = ss.smoothed_variance(acc.shape[0], i)
+            x, var = ss.smooth(acc, index=i)
         else:
             _, _, x, p = ss.reference(acc, smoother=True)
             var = p[:, i, i].copy()

@@ -5,11 +5,12 @@ What is proven here:
 - observability: the random-walk AKF is rank-deficient (2N of 2N+1) without
   the dummy measurement and full rank with it; the Matérn GPLFM is full rank
   without any dummy;
-- the steady-state fast paths equal filterpy's plain ``KalmanFilter``
-  predict/update loop and ``rts_smoother`` to 1e-8 (absolute, force in N and
-  states in SI units) from the first sample on: both start from the prior
-  ``N(0, P_inf)``, for which the time-varying filter keeps ``P = P_inf``, so
-  no samples are skipped;
+- the fast paths (steady state plus the closed-form correction for the wide
+  prior of a record switched on in motion) equal filterpy's plain
+  ``KalmanFilter`` predict/update loop and ``rts_smoother`` run from the same
+  prior ``N(0, P0)`` to 1e-8 (absolute, force in N and states in SI units)
+  on every sample from the first (none skipped), with and without the
+  sensor's anti-alias states (more in ``tests/test_kalman_start.py``);
 - the LTI building blocks (modal and Schur recursions, doubling DARE, Van Loan,
   exact likelihood) against direct computations;
 - nominal accuracy, the F0 prior (mean invisible, shift one for one),
@@ -25,7 +26,7 @@ from scipy import integrate, linalg
 from estimators import _kalman
 from estimators.akf import AugmentedKalmanFilter, random_walk_model
 from estimators.akf_rts import AugmentedKalmanSmoother
-from estimators.checks import dynamic_nrmse
+from estimators.scoring import dynamic_nrmse as _scored_nrmse
 from estimators.gplfm import TRAINING_SEED, GaussianProcessLatentForce, latent_force_model
 from estimators.training import synthetic_training
 from plant import Pantograph
@@ -40,18 +41,23 @@ TOL = 1e-8
 #: Length of the records compared against the (slow) filterpy loops.
 N_COMPARE = 4000
 
-#: Dynamic NRMSE upper bounds on the SCORE_SEED records (trivial P̂ = F0: 1.0).
-#: Measured (seed, benchmark-3mass, en50318-2mass):
-#:   akf     0.069, 0.066, 0.045
-#:   akf-rts 0.074, 0.076, 0.051
-#:   gplfm   0.101, 0.043, 0.021
-#: The error is a slow wander (0.02-0.3 Hz) the accelerations barely see; it
-#: varies about ±50 % from record to record (seeds 101-103: akf 0.03-0.07),
-#: so the bounds are about twice the largest figure.
-MAX_NRMSE = {"akf": 0.15, "akf-rts": 0.15, "gplfm": 0.2}
+#: Dynamic NRMSE upper bounds on the SCORE_SEED records (switched on in motion,
+#: after a 5 s warm-up; scored unfiltered after 2 s; trivial P̂ = F0: 1.0).
+#: Measured 2026-12-15 with the wide prior (seed, benchmark-3mass, en50318-2mass):
+#:   akf     0.051, 0.057, 0.052
+#:   akf-rts 0.030, 0.026, 0.015
+#:   gplfm   0.040, 0.024, 0.011
+#: The bounds are about twice the largest figure (record-to-record spread).
+MAX_NRMSE = {"akf": 0.12, "akf-rts": 0.07, "gplfm": 0.08}
 
 CLASSES = {"akf": AugmentedKalmanFilter, "akf-rts": AugmentedKalmanSmoother,
            "gplfm": GaussianProcessLatentForce}
+
+
+def dynamic_nrmse(truth, estimate, dt, run_in=2.0):
+    """Dynamic NRMSE after ``run_in`` seconds, unfiltered (the records start in motion)."""
+    return _scored_nrmse(truth, estimate, dt, window=slice(int(round(run_in / dt)), None),
+                         cutoff_hz=None)
 
 
 # ------------------------------------------------------------------ fixtures
@@ -226,8 +232,8 @@ def test_fast_path_equals_filterpy(name, preset, records, fitted):
     slow = slow_est.estimate(acc, rec.static_force)
     _assert_close(fast, slow, f"{name} on {preset}")
     if name == "akf-rts":  # the smoothed variance rises to the filtered one at the end
-        i = fast_est.augmented_.force_index
-        assert slow.variance[-1] == pytest.approx(fast_est.kalman_.P_post[i, i], rel=1e-9)
+        filt = fitted("akf", preset).estimate(acc, rec.static_force)
+        assert slow.variance[-1] == pytest.approx(filt.variance[-1], rel=1e-9)
         assert slow.variance[N_COMPARE // 2] < 0.9 * slow.variance[-1]
 
 
@@ -247,8 +253,10 @@ def test_schur_path_equals_modal_path(records, fitted):
     """The two LTI implementations agree on the real filter (not only on random data)."""
     ss = fitted("akf-rts", "benchmark-3mass").kalman_
     z = np.column_stack([records["benchmark-3mass"].acc, np.zeros(20000)])
-    xp_m, xs_m = ss.filter_smooth(z, method="modal")
-    xp_s, xs_s = ss.filter_smooth(z, method="schur")
+    xp_m, _ = ss.filter(z, method="modal")
+    xp_s, _ = ss.filter(z, method="schur")
+    xs_m, _ = ss.smooth(z, method="modal")
+    xs_s, _ = ss.smooth(z, method="schur")
     assert np.abs(xp_m - xp_s).max() < TOL
     assert np.abs(xs_m - xs_s).max() < TOL
 
@@ -270,7 +278,8 @@ def test_mean_is_the_prior(name, fitted):
     model = Pantograph.preset("benchmark-3mass")
     rec = synthetic_training(model, DT, seed=SCORE_SEED, static_force=150.0)
     low = synthetic_training(model, DT, seed=SCORE_SEED, static_force=120.0)
-    assert np.abs(rec.acc - low.acc).max() < 1e-9 and abs(rec.force.mean() - 150.0) < 1e-9
+    # the record starts after a warm-up, so its force mean is 150 N to within a newton
+    assert np.abs(rec.acc - low.acc).max() < 1e-9 and abs(rec.force.mean() - 150.0) < 1.0
     out = fitted(name, "benchmark-3mass").estimate(rec.acc, 120.0)
     k = int(2.0 / DT)
     assert abs(out.force[k:].mean() - 120.0) < 1.0

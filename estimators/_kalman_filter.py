@@ -1,0 +1,215 @@
+"""Kalman filtering with a :class:`~estimators._kalman_design.KalmanDesign`.
+
+The filter is the exact Kalman filter for the design's prior ``N(x0, P0)``,
+``P0 = P_inf + ΔP0``, computed as the steady-state filter plus a closed-form
+correction:
+
+* the steady-state recursion ``s[k+1] = F (I - K H) s[k] + F K z[k]`` runs
+  over the whole record vectorised (:func:`~estimators._lti.lti_simulate`);
+  it is the exact filter for the prior ``N(x0, P_inf)`` (a fixed point of the
+  Riccati recursion);
+* the prior excess is an initial offset ``δ ~ N(0, ΔP0)``, which adds
+  ``H A^j δ`` to the steady-state innovations ``ν_j`` (``A = F (I - K H)``).
+  Its estimate from the first ``k + 1`` samples is the least-squares one,
+  ``δ̂_k = (ΔP0^-1 + O_k)^-1 b_k`` with ``b_k = Σ_{j<=k} A'^j H' S^-1 ν_j``
+  and ``O_k = Σ_{j<=k} A'^j H' S^-1 H A^j``, and the filtered mean of the
+  time-varying filter is ``x̂_ss[k] + (I - K H) A^k δ̂_k``, its covariance
+  ``P_post + (I - K H) A^k (ΔP0^-1 + O_k)^-1 A'^k (I - K H)'``.
+
+Why not the time-varying filter for a start-up, then the steady state: the
+predicted covariance settles at the rate of the slowest closed-loop pole
+squared, and for the AKF that pole is the dummy corner (time constant 5.3 s on
+``seed``): from the wide prior it takes 41 674 samples without a sensor and
+56 147 with the default one (``seed``, 1 kHz) to come within 1e-6 of the
+steady state (measured), so the "start-up" would be most of any record and
+its gains 7-20 MB per fitted estimator. The correction above is the same
+filter, computed in blocks of samples with batched linear algebra
+(:data:`CHUNK`) until ``|A^k|`` has decayed below round-off or the record ends.
+
+:func:`log_likelihood` is the exact innovation log-likelihood under the prior
+``N(x0, P0)``, in the same closed form with all samples.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import linalg
+
+from ._kalman_design import KalmanDesign
+from ._lti import lti_simulate, mat_rows
+
+
+def _scaled(ss: KalmanDesign, z, x0):
+    zw = np.ascontiguousarray((np.asarray(z, dtype=float) / ss.w).T)  # (m, T)
+    x0w = np.zeros(ss.dim) if x0 is None else ss.T_inv @ np.asarray(x0, dtype=float)
+    return zw, x0w
+
+
+def steady_filter_w(ss: KalmanDesign, zw, x0w, *, states: bool = True, method: str = "auto"):
+    """Steady-state filter from the prior mean ``x0w`` (working basis, rows).
+
+    Returns filtered means (None with ``states=False``) and scaled innovations,
+    both as (·, T) arrays.
+    """
+    n, fw, hw, kw = ss.dim, ss.F_w, ss.H_w, ss.K_w
+    ikh = np.eye(n) - kw @ hw
+    # prior s[k+1] = F(I-KH) s[k] + F K z[k]; posterior (I-KH) s + K z; innovation z - H s
+    c, d = -hw, np.eye(hw.shape[0])
+    if states:
+        c, d = np.vstack([ikh, c]), np.vstack([kw, d])
+    y = lti_simulate(fw @ ikh, fw @ kw, zw, x0w, c, d, method=method)
+    return (y[:n], y[n:]) if states else (None, y)
+
+
+#: Samples per block of the closed-form prior correction (bounded memory:
+#: two (CHUNK, n, n) arrays).
+CHUNK = 2048
+
+
+def prior_correction_w(ss: KalmanDesign, nu_w, index: int | None = None):
+    """Correction of the steady-state filter for the prior excess ``ΔP0``.
+
+    Parameters
+    ----------
+    ss : KalmanDesign
+    nu_w : ndarray, shape (m, T)
+        Scaled innovations of the steady-state filter.
+    index : int, optional
+        State whose variance correction is returned (physical units).
+
+    Returns
+    -------
+    corr : ndarray, shape (n, T)
+        Add to the steady-state filtered means (working basis).
+    var : ndarray, shape (T,) or None
+        Add to the steady-state filtered variance of state ``index``.
+    """
+    n, t_len = ss.dim, nu_w.shape[1]
+    corr = np.zeros((n, t_len))
+    var = None if index is None else np.zeros(t_len)
+    if not ss.wide_prior:
+        return corr, var
+    sw = ss.S / np.outer(ss.w, ss.w)
+    u = ss.H_w.T @ linalg.solve(sw, nu_w, assume_a="pos")  # H' S^-1 ν, (n, T)
+    hsh = ss.H_w.T @ linalg.solve(sw, ss.H_w, assume_a="pos")
+    ikh = np.eye(n) - ss.K_w @ ss.H_w
+    dp0 = ss.dP0_w
+    row = None if index is None else ss.T[index] @ ikh
+    size = min(CHUNK, t_len)
+    powers = np.empty((size, n, n))  # A^j, j < size
+    powers[0] = np.eye(n)
+    for j in range(1, size):
+        powers[j] = ss.A_w @ powers[j - 1]
+    base, o_acc, b_acc = np.eye(n), np.zeros((n, n)), np.zeros(n)
+    tiny = np.finfo(float).eps * 1e-2
+    for k0 in range(0, t_len, size):
+        m = min(size, t_len - k0)
+        ak = powers[:m] @ base  # A^k for k = k0 .. k0+m-1
+        o_k = o_acc + np.cumsum(np.swapaxes(ak, 1, 2) @ hsh @ ak, axis=0)
+        b_k = b_acc + np.cumsum(np.einsum("kji,jk->ki", ak, u[:, k0:k0 + m]), axis=0)
+        big = np.eye(n) + dp0 @ o_k  # I + ΔP0 O_k; (ΔP0^-1 + O_k)^-1 = big^-1 ΔP0
+        y = np.linalg.solve(big, (b_k @ dp0)[..., None])[..., 0]  # δ̂_k
+        corr[:, k0:k0 + m] = ikh @ np.einsum("kij,kj->ik", ak, y)
+        if row is not None:
+            r = np.einsum("j,kjl->kl", row, ak)  # e' T (I-KH) A^k
+            sr = np.linalg.solve(big, (r @ dp0)[..., None])[..., 0]
+            var[k0:k0 + m] = np.einsum("kl,kl->k", r, sr)
+        o_acc, b_acc = o_k[-1], b_k[-1]
+        base = ss.A_w @ ak[-1]
+        if np.abs(base).max() < tiny:  # A^k below round-off: the correction is over
+            break
+    return corr, var
+
+
+def filter_w(ss: KalmanDesign, zw, x0w, *, index: int | None = None, method: str = "auto"):
+    """Exact filter from ``N(x0, P0)`` in the working basis.
+
+    Returns filtered means (n, T), scaled innovations of the steady-state
+    filter (m, T) and the variance correction of state ``index`` (or None).
+    """
+    xw, nu = steady_filter_w(ss, zw, x0w, method=method)
+    corr, var = prior_correction_w(ss, nu, index)
+    return xw + corr, nu, var
+
+
+def filter(ss: KalmanDesign, z, x0=None, *, index: int | None = None,  # noqa: A001
+           method: str = "auto"):
+    """Exact Kalman filter from the prior ``N(x0, P0)`` over a record.
+
+    Parameters
+    ----------
+    ss : KalmanDesign
+        The design.
+    z : array_like, shape (T, m)
+        Measurements.
+    x0 : array_like, shape (n,), optional
+        Prior mean of sample 0 (default zeros).
+    index : int, optional
+        State whose filtered variance is returned.
+    method : str
+        Passed to :func:`~estimators._lti.lti_simulate`.
+
+    Returns
+    -------
+    x_post : ndarray, shape (T, n)
+        Filtered means ``E[x[k] | z[0..k]]``.
+    variance : ndarray, shape (T,) or None
+        Filtered variance of state ``index`` (physical units).
+    """
+    zw, x0w = _scaled(ss, z, x0)
+    xw, _, dvar = filter_w(ss, zw, x0w, index=index, method=method)
+    var = None if index is None else ss.P_post[index, index] + dvar
+    return mat_rows(ss.T, xw).T, var
+
+
+def prior_information(ss: KalmanDesign, nu_w) -> tuple[np.ndarray, np.ndarray]:
+    """What a whole record says about the prior excess: ``b`` and ``O_T``.
+
+    With the steady-state filter's (scaled) innovations ``ν``, an initial state
+    offset ``δ ~ N(0, ΔP0)`` on top of the steady-state prior adds ``H A^j δ``
+    to ``ν_j`` (``A = F (I - K H)``, the prior error's closed loop). So
+    ``b = Σ_j A'^j H' S^-1 ν_j`` and ``O_T = Σ_{j<T} A'^j H' S^-1 H A^j =
+    O_∞ - A'^T O_∞ A^T`` are the data's information on ``δ``.
+    """
+    t_len = nu_w.shape[1]
+    sw_inv_nu = linalg.solve(ss.S / np.outer(ss.w, ss.w), nu_w, assume_a="pos")
+    u = ss.H_w.T @ sw_inv_nu  # (n, T)
+    # b = Σ_j A'^j u_j: the reversed recursion s <- A' s + u_rev, read after the last step
+    rev = np.ascontiguousarray(u[:, ::-1])
+    b = lti_simulate(ss.A_w.T, np.eye(ss.dim), rev, np.zeros(ss.dim), ss.A_w.T,
+                     np.eye(ss.dim))[:, -1]
+    a_t = np.linalg.matrix_power(ss.A_w, t_len)
+    o_t = ss.O_w - a_t.T @ ss.O_w @ a_t
+    return b, 0.5 * (o_t + o_t.T)
+
+
+def log_likelihood(ss: KalmanDesign, z, x0=None) -> float:
+    """Exact innovation log-likelihood of ``z`` under the prior ``N(x0, P0)``.
+
+    The steady-state filter's innovations are Gaussian white with covariance
+    ``S`` under the prior ``N(x0, P_inf)``. The prior excess ``δ ~ N(0, ΔP0)``
+    adds ``H A^j δ``; integrating ``δ`` out gives (``b``, ``O_T`` from
+    :func:`prior_information`)::
+
+        log p(z) = log p_ss(z) + ½ b' (ΔP0^-1 + O_T)^-1 b - ½ log det(I + ΔP0 O_T)
+
+    which is the sum of the per-sample innovation log-likelihoods of the
+    time-varying filter started from ``P0`` (tests: equal to filterpy's).
+    """
+    zw, x0w = _scaled(ss, z, x0)
+    _, nu = steady_filter_w(ss, zw, x0w, states=False)
+    sw = ss.S / np.outer(ss.w, ss.w)
+    chol = linalg.cho_factor(sw, lower=True)
+    maha = float((nu * mat_rows(linalg.cho_solve(chol, np.eye(len(nu))), nu)).sum())
+    logdet = 2.0 * (np.log(np.diag(chol[0])).sum() + np.log(ss.w).sum())
+    m, t_len = nu.shape
+    ll = -0.5 * (maha + t_len * (logdet + m * np.log(2 * np.pi)))
+    if ss.wide_prior:
+        b, o_t = prior_information(ss, nu)
+        big = np.eye(ss.dim) + ss.dP0_w @ o_t
+        sigma_b = np.linalg.solve(big, ss.dP0_w @ b)  # (ΔP0^-1 + O)^-1 b = (I + ΔP0 O)^-1 ΔP0 b
+        sign, logdet_big = np.linalg.slogdet(big)
+        if not sign > 0:
+            raise ValueError("prior correction of the likelihood is not positive definite")
+        ll += 0.5 * float(b @ sigma_b) - 0.5 * logdet_big
+    return float(ll)

@@ -1,0 +1,126 @@
+"""Rauch-Tung-Striebel smoothing with a :class:`~estimators._kalman_design.KalmanDesign`.
+
+Steady state
+------------
+With a constant filtered covariance the RTS gain ``G = P_post F' P_prior^-1``
+is constant, and the backward pass ``xs[k] = x_post[k] + G (xs[k+1] - F
+x_post[k])`` is an anti-causal LTI filter (:func:`steady_smooth_w`). Its
+covariance is not constant near the end of the record (it starts from the
+filtered one); :func:`steady_smoothed_variance` computes it exactly. This is
+the exact RTS smoother for the prior ``N(x0, P_inf)``.
+
+A wide prior, in closed form
+----------------------------
+For the design's prior ``N(x0, P0)``, ``P0 = P_inf + ΔP0``, write the first
+state as ``x0 + e0 + δ`` with ``e0 ~ N(0, P_inf)`` and ``δ ~ N(0, ΔP0)``
+independent. Given ``δ``, the record minus the noise-free response to ``δ``
+(``z_δ[j] = H F^j δ``) is a record of the steady-state model, so (the
+smoother is linear)::
+
+    E[x_k | z] = smooth_ss(z - z_δ̂)[k] + F^k δ̂,    δ̂ = E[δ | z]
+    Cov[x_k | z] = Ps_ss[k] + D_k Σ D_k',          Σ = Cov[δ | z]
+
+with ``D_k δ = F^k δ - smooth_ss(z_δ)[k]`` and, from the steady-state
+filter's innovations (:func:`~estimators._kalman_filter.prior_information`),
+``Σ = (ΔP0^-1 + O_T)^-1``, ``δ̂ = Σ b``. Nothing is approximated: this is
+the time-varying RTS smoother from ``P0`` (tests: equal to filterpy's
+``KalmanFilter`` loop from ``P0`` followed by ``rts_smoother``), for two
+extra steady-state passes (and one per state for the variance).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._kalman_design import KalmanDesign
+from ._kalman_filter import _scaled, prior_information, steady_filter_w
+from ._lti import lti_simulate, mat_rows
+
+
+def steady_smooth_w(ss: KalmanDesign, xw, method: str = "auto") -> np.ndarray:
+    """Steady-state RTS backward pass over filtered means (working basis, (n, T))."""
+    gw = ss.G_w
+    # reversed time: r[j] = xs[T-1-j], r[j+1] = G r[j] + (I - G F) x_post[T-2-j]
+    rev = np.empty_like(xw)
+    rev[:, :-1] = xw[:, -2::-1]
+    rev[:, -1] = 0.0
+    xs = lti_simulate(gw, np.eye(ss.dim) - gw @ ss.F_w, rev, xw[:, -1], method=method)
+    return xs[:, ::-1]
+
+
+def steady_smoothed_variance(ss: KalmanDesign, t_len: int, index: int) -> np.ndarray:
+    """Exact steady-state smoothed variance of state ``index`` at every sample.
+
+    With a constant filtered covariance, ``Ps[k] - P_smooth = G^j (P_post -
+    P_smooth) G'^j`` with ``j = T-1-k``; the row ``e' G^j`` is itself an LTI
+    recursion.
+    """
+    a = ss.T[index]  # e' T: the state in the working basis
+    d0 = ss.P_post_w - ss.P_smooth_w
+    rows = lti_simulate(ss.G_w.T, None, int(t_len), a)  # rows[:, j] = G'^j a
+    var = (rows * mat_rows(d0, rows)).sum(axis=0)
+    return (ss.P_smooth[index, index] + var)[::-1]
+
+
+def _smooth_ss_w(ss: KalmanDesign, zw, x0w, method: str):
+    xw, nu = steady_filter_w(ss, zw, x0w, method=method)
+    return steady_smooth_w(ss, xw, method=method), nu
+
+
+def _delta_response(ss: KalmanDesign, delta, t_len: int, method: str):
+    """Noise-free trajectory ``F^k δ`` and its measurements ``H F^k δ`` (working basis)."""
+    xd = lti_simulate(ss.F_w, None, t_len, delta, method=method)
+    return xd, ss.H_w @ xd
+
+
+def smooth(ss: KalmanDesign, z, x0=None, *, index: int | None = None,
+           method: str = "auto"):
+    """Exact RTS smoother from the prior ``N(x0, P0)`` over a whole record.
+
+    Parameters
+    ----------
+    ss : KalmanDesign
+        The design (with ``smoother=True``).
+    z : array_like, shape (T, m)
+        Measurements.
+    x0 : array_like, shape (n,), optional
+        Prior mean of sample 0 (default zeros).
+    index : int, optional
+        State whose smoothed variance is returned (``None``: none).
+    method : str
+        Passed to :func:`~estimators._lti.lti_simulate`.
+
+    Returns
+    -------
+    x_smooth : ndarray, shape (T, n)
+        ``E[x[k] | z[0..T-1]]``.
+    variance : ndarray, shape (T,) or None
+        Smoothed variance of state ``index``.
+    """
+    zw, x0w = _scaled(ss, z, x0)
+    t_len = zw.shape[1]
+    xs, nu = _smooth_ss_w(ss, zw, x0w, method)
+    var = None if index is None else steady_smoothed_variance(ss, t_len, index)
+    if ss.wide_prior:
+        b, o_t = prior_information(ss, nu)
+        big = np.eye(ss.dim) + ss.dP0_w @ o_t
+        sigma = np.linalg.solve(big, ss.dP0_w)  # (ΔP0^-1 + O_T)^-1
+        sigma = 0.5 * (sigma + sigma.T)
+        xd, zd = _delta_response(ss, sigma @ b, t_len, method)
+        xs = _smooth_ss_w(ss, zw - zd, x0w, method)[0] + xd
+        if index is not None:
+            var = var + _correction_variance(ss, sigma, t_len, index, method)
+    return mat_rows(ss.T, xs).T, var
+
+
+def _correction_variance(ss: KalmanDesign, sigma, t_len: int, index: int, method: str):
+    """``e' T D_k Σ D_k' T' e`` at every sample: one noise-free pass per state."""
+    rows = np.empty((ss.dim, t_len))  # rows[l, k] = e' T D_k e_l
+    zero = np.zeros(ss.dim)
+    for col in range(ss.dim):
+        unit = np.zeros(ss.dim)
+        unit[col] = 1.0
+        xd, zd = _delta_response(ss, unit, t_len, method)
+        resp, _ = _smooth_ss_w(ss, zd, zero, method)
+        rows[col] = ss.T[index] @ (xd - resp)
+    return (rows * mat_rows(sigma, rows)).sum(axis=0)
