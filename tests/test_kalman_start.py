@@ -1,0 +1,155 @@
+"""The Kalman family with the sensor in its model and a record switched on in motion.
+
+What is proven here:
+
+- with a sensor, the model carries the anti-alias filter's states of both
+  channels (2N + 1 + 2·order states for the AKF) and the measurement noise
+  of the data sheet; an explicit ``acc_noise_std`` overrides it;
+- the wide prior ``P0`` is at least the steady state (``ΔP0 >= 0``) and, for
+  the GPLFM, the stationary covariance of its own model;
+- the fast paths from that prior equal filterpy's ``KalmanFilter`` loop (and
+  ``rts_smoother``) run from the same prior, on every sample, with the sensor
+  states (force and states to 1e-8, variances to 1e-8 N²);
+- the closed-form likelihood under the wide prior equals filterpy's summed
+  per-sample log-likelihood from that prior;
+- physics: on a record that starts in motion the wide prior removes the
+  start-up error the steady-state prior leaves; on data through the sensor,
+  being told the sensor makes the smoother more accurate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from estimators import _kalman
+from estimators.akf import AugmentedKalmanFilter
+from estimators.akf_rts import AugmentedKalmanSmoother
+from estimators.gplfm import GaussianProcessLatentForce, latent_force_model
+from estimators.scoring import dynamic_nrmse
+from estimators.training import synthetic_training
+from plant import Pantograph
+from plant.sensors import Accelerometer
+
+DT = 1e-3
+SCORE_SEED = 101  # not a tuning seed (0, 1, 2), not gplfm's 2019, not the conformance seed
+TOL = 1e-8
+N_COMPARE = 3000
+
+
+@pytest.fixture(scope="module")
+def sensor():
+    return Accelerometer()
+
+
+def test_sensor_states_and_noise_in_the_model(sensor):
+    model = Pantograph.preset("seed")
+    plain = AugmentedKalmanFilter().fit(model, DT)
+    told = AugmentedKalmanFilter().fit(model, DT, sensor=sensor)
+    assert plain.kalman_.dim == 2 * model.n + 1
+    assert told.kalman_.dim == 2 * model.n + 1 + 2 * sensor.aa_order
+    assert told.augmented_.n_filter == 2 * sensor.aa_order
+    assert np.allclose(told.acc_noise_var_, sensor.noise_rms ** 2)
+    quant = Accelerometer(quantisation=0.02)
+    q_est = AugmentedKalmanFilter().fit(model, DT, sensor=quant)
+    assert np.allclose(q_est.acc_noise_var_, 0.05 ** 2 + 0.02 ** 2 / 12)
+    over = AugmentedKalmanFilter(acc_noise_std=0.2).fit(model, DT, sensor=sensor)
+    assert np.allclose(over.acc_noise_var_, 0.04)
+    # the dummy row stays on the pantograph's head-suspension deflection
+    row = told.augmented_.h[2]
+    assert row[model.n - 1] == 1.0 and row[model.n - 2] == -1.0
+    assert np.count_nonzero(row) == 2
+    for cls in (AugmentedKalmanFilter, AugmentedKalmanSmoother, GaussianProcessLatentForce):
+        assert cls.get_tag("uses_sensor") is True
+    assert set(AugmentedKalmanSmoother.__dict__["tags"]) == {"online", "reference"}
+
+
+@pytest.mark.parametrize("preset", ["seed", "en50318-2mass"])
+def test_wide_prior_is_above_the_steady_state(preset, sensor):
+    model = Pantograph.preset(preset)
+    est = AugmentedKalmanFilter().fit(model, DT, sensor=sensor)
+    ss = est.kalman_
+    assert np.linalg.eigvalsh(ss.dP0_w).min() >= -1e-12 * np.abs(ss.dP0_w).max()
+    assert ss.wide_prior
+    # the force's prior std is the documented 50 N (plus the steady-state part)
+    i = est.augmented_.force_index
+    assert 50.0 <= np.sqrt(ss.P0[i, i]) <= 50.0 * 1.01
+    aug = latent_force_model(model, DT, nu=2.5, length_scale=0.05, force_std=65.0,
+                             acc_noise_std=None, sensor=sensor, prior=True)
+    gp = _kalman.SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r, prior=aug.prior)
+    # the stationary covariance is above the steady state: P0 is that covariance
+    scale = np.sqrt(np.outer(np.diag(aug.prior), np.diag(aug.prior)))
+    assert np.abs((gp.P0 - aug.prior) / scale).max() < 1e-6
+
+
+@pytest.mark.parametrize("name", ["akf", "akf-rts"])
+@pytest.mark.parametrize("preset", ["seed", "benchmark-3mass"])
+def test_fast_path_equals_filterpy_with_sensor(name, preset, sensor):
+    """Exact filter/smoother from the wide prior, sensor states in the model:
+    fast == filterpy KalmanFilter loop (+ rts_smoother) on every sample."""
+    cls = {"akf": AugmentedKalmanFilter, "akf-rts": AugmentedKalmanSmoother}[name]
+    model = Pantograph.preset(preset)
+    rec = synthetic_training(model, DT, seed=SCORE_SEED, sensor=sensor, duration=3.0)
+    acc = rec.acc[:N_COMPARE]
+    fast = cls().fit(model, DT, sensor=sensor).estimate(acc, rec.static_force)
+    slow = cls(method="filterpy").fit(model, DT, sensor=sensor).estimate(acc, rec.static_force)
+    for field in ("force", "states", "variance"):
+        err = np.abs(getattr(fast, field) - getattr(slow, field)).max()
+        assert err <= TOL, f"{name} on {preset}: {field} differs by {err:.3g}"
+    # the wide prior shows: the start is the least certain sample
+    assert slow.variance[0] > slow.variance[N_COMPARE // 2]
+
+
+def test_gplfm_fast_path_equals_filterpy_with_sensor(sensor):
+    model = Pantograph.preset("seed")
+    params = {"length_scale": 0.05, "force_std": 65.0}
+    rec = synthetic_training(model, DT, seed=SCORE_SEED, sensor=sensor, duration=3.0)
+    fast = GaussianProcessLatentForce(**params).fit(model, DT, sensor=sensor).estimate(
+        rec.acc, rec.static_force)
+    slow = GaussianProcessLatentForce(**params, method="filterpy").fit(
+        model, DT, sensor=sensor).estimate(rec.acc, rec.static_force)
+    for field in ("force", "states", "variance"):
+        assert np.abs(getattr(fast, field) - getattr(slow, field)).max() <= TOL
+
+
+def test_wide_prior_likelihood_equals_filterpy():
+    model = Pantograph.preset("benchmark-3mass")
+    rec = synthetic_training(model, DT, seed=SCORE_SEED, duration=1.5)
+    aug = latent_force_model(model, DT, nu=2.5, length_scale=0.05, force_std=60.0,
+                             acc_noise_std=0.05, prior=True)
+    ss = _kalman.SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r, prior=aug.prior,
+                                          smoother=False)
+    assert ss.wide_prior
+    zw = rec.acc / ss.w
+    _, _, ll_w = _kalman.filterpy_filter(ss.F_w, ss.H_w, ss.Q_w, ss.R_w, zw,
+                                         p0=ss.P_prior_w + ss.dP0_w, log_likelihood=True)
+    ll_ref = ll_w - rec.acc.shape[0] * np.log(ss.w).sum()
+    assert abs(ss.log_likelihood(rec.acc) - ll_ref) < 1e-9 * abs(ll_ref)
+
+
+def test_wide_prior_removes_the_start_up_error():
+    """Switched on in motion: from the steady-state prior (narrow, centred on
+    rest) the smoother keeps a start-up error; from the wide prior it does not."""
+    model = Pantograph.preset("seed")
+    rec = synthetic_training(model, DT, seed=SCORE_SEED, duration=6.0)
+    est = AugmentedKalmanSmoother().fit(model, DT)
+    z = np.column_stack([rec.acc, np.zeros(rec.acc.shape[0])])
+    ss, i = est.kalman_, est.augmented_.force_index
+    narrow = _kalman.SteadyStateKalman.design(ss.F, ss.H, ss.Q, ss.R)
+    k = int(1.0 / DT)
+    wide_err = est.estimate(rec.acc, rec.static_force).force[:k] - rec.force[:k]
+    narrow_err = rec.static_force + narrow.smooth(z)[0][:k, i] - rec.force[:k]
+    rms = [float(np.sqrt(np.mean(e ** 2))) for e in (wide_err, narrow_err)]
+    # measured 2.14 N against 3.24 N (seed, SCORE_SEED)
+    assert rms[0] < 0.75 * rms[1], f"first second: wide {rms[0]:.3g} N, narrow {rms[1]:.3g} N"
+
+
+def test_told_the_sensor_the_smoother_undoes_its_lag(sensor):
+    model = Pantograph.preset("benchmark-3mass")
+    rec = synthetic_training(model, DT, seed=SCORE_SEED, sensor=sensor, duration=8.0)
+    scores = {}
+    for told in (True, False):
+        est = AugmentedKalmanSmoother().fit(model, DT, sensor=sensor if told else None)
+        out = est.estimate(rec.acc, rec.static_force)
+        scores[told] = dynamic_nrmse(rec.force, out.force, DT, window=slice(2000, None))
+    assert scores[True] < 0.7 * scores[False], scores
