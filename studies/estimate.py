@@ -34,6 +34,7 @@ checks it.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -150,11 +151,13 @@ def _window(recording, start, stop) -> tuple[np.ndarray, tuple]:
     t = recording.t
     lo = t[0] if start is None else float(start)
     hi = t[-1] if stop is None else float(stop)
-    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-        raise InputError(f"--start {lo!r} must be before --stop {hi!r} (seconds)")
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        raise InputError(f"--start/--stop must be finite, got {lo!r}, {hi!r}")
     if lo > t[-1] or hi < t[0]:
         raise InputError(f"--start/--stop {lo:g}..{hi:g} s lie outside the record "
                          f"({t[0]:g} to {t[-1]:g} s)")
+    if lo >= hi:
+        raise InputError(f"--start {lo:g} s must be before --stop {hi:g} s")
     mask = (t >= lo) & (t <= hi)
     if mask.sum() < 2:
         raise InputError(f"--start/--stop {lo:g}..{hi:g} s select fewer than 2 samples")
@@ -362,7 +365,7 @@ def _describe(job: Job) -> list[str]:
              f"({rec.n * rec.dt:g} s), units {rec.units}",
              f"columns: {cols}" + (f" (guessed: {', '.join(rec.guessed)}; override with "
                                    "--columns)" if rec.guessed else "")]
-    lines += rec.filled + job.notes
+    lines += rec.filled
     lines.append(f"pantograph: {job.pantograph.name} ({job.pantograph.n} masses, "
                  f"F0 {job.pantograph.static_force:g} N)")
     lines.append(f"sensor: {job.sensor_source}" if job.sensor is not None else
@@ -377,6 +380,8 @@ def run(args) -> int:
     job = prepare(args)
     for line in _describe(job):
         print(line)
+    for note in job.notes:
+        print(note, file=sys.stderr)
     runs = []
     for name in job.names:
         runs.append(run_estimator(name, job))
