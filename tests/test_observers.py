@@ -1,16 +1,21 @@
 """Observer-type estimators: ``luenberger-pso``, ``uio``, ``jis``.
 
 Measured figures behind the thresholds (synthetic_training(model, 1e-3,
-seed=2024), dynamic NRMSE = RMSE of P - P̂ with means removed after a 2 s
-run-in, divided by the std of P; trivial P̂ = F0 scores 1.0):
+seed=2024), a record that starts mid-run (5 s warm-up); dynamic NRMSE = RMSE
+of P - P̂ with means removed after a 2 s run-in, divided by the std of P;
+trivial P̂ = F0 scores 1.0; re-measured 2026-12-15 with the least-squares
+start of uio/jis and the PSO tuned on its mid-run record):
 
 =================  =====  =====  ======================  ======================
 preset             uio    jis    luenberger-pso default  luenberger-pso 12 x 10
 =================  =====  =====  ======================  ======================
-seed               0.099  0.098  0.071                   0.073-0.082 (3 seeds)
-benchmark-3mass    0.106  0.101  0.276                   0.39-0.48
-en50318-2mass      0.094  0.094  0.088                   0.15-0.23
+seed               0.079  0.079  0.157                   0.147-0.212 (3 seeds)
+benchmark-3mass    0.081  0.078  0.197                   0.297
+en50318-2mass      0.073  0.074  0.084                   0.135
 =================  =====  =====  ======================  ======================
+
+(uio/jis without the least-squares start score 0.60 on ``seed``: its record
+is switched on in motion.)
 """
 
 from __future__ import annotations
@@ -237,7 +242,7 @@ def test_pso_nominal_accuracy_small_budget_seed():
     rec = synthetic_training(model, DT, seed=SCORE_SEED)
     est = LuenbergerPSO(n_particles=12, n_iter=10).fit(model, DT)
     score = dynamic_nrmse(est.estimate(rec.acc, model.static_force).force, rec.force)
-    assert score < 0.2, score  # measured 0.073-0.082 (random_state 0-2)
+    assert score < 0.2, score  # measured 0.147 (random_state 0; 0.182, 0.212 for 1, 2)
 
 
 @pytest.mark.slow
@@ -246,7 +251,7 @@ def test_pso_nominal_accuracy_small_budget_seed():
 def test_pso_nominal_accuracy_default_budget(name, limit):
     model = Pantograph.preset(name)
     rec = synthetic_training(model, DT, seed=SCORE_SEED)
-    est = LuenbergerPSO().fit(model, DT)  # measured 0.071 / 0.276 / 0.088
+    est = LuenbergerPSO().fit(model, DT)  # measured 0.157 / 0.197 / 0.084
     assert dynamic_nrmse(est.estimate(rec.acc, model.static_force).force, rec.force) < limit
 
 
@@ -348,7 +353,7 @@ def test_uio_and_jis_fit_and_score_at_coarser_sample_times(models, name, dt):
         est = cls().fit(model, dt)
         out = est.estimate(rec.acc, model.static_force, dt=dt)
         score = dynamic_nrmse(out.force, rec.force, dt=dt)
-        assert score < 0.2, (cls.__name__, score)  # measured 0.032-0.072 (1 ms: 0.094-0.106)
+        assert score < 0.2, (cls.__name__, score)  # measured 0.049-0.078 (1 ms: 0.073-0.081)
 
 
 # ------------------------------------------------------------------ uio
@@ -414,7 +419,13 @@ def test_jis_recovers_a_sinusoid_and_is_stable(models, jis_fitted, name):
     acc, force = sine_record(model, 3.0)
     out = est.estimate(acc, model.static_force)
     err = np.sqrt(np.mean((out.force[2000:] - force[2000:]) ** 2)) / (20.0 / np.sqrt(2))
-    assert err < 0.05, err  # measured 0.013-0.017 (ZOH model of an FOH force + leak)
+    # the least-squares start absorbs a little of the sine over the first seconds
+    # (its price on a record that really starts at rest): measured 0.044-0.049
+    assert err < 0.1, err
+    known = JointInputStateEstimator(unknown_start=False).fit(model, DT)
+    out0 = known.estimate(acc, model.static_force)
+    err0 = np.sqrt(np.mean((out0.force[2000:] - force[2000:]) ** 2)) / (20.0 / np.sqrt(2))
+    assert err0 < 0.05, err0  # measured 0.013-0.017 (ZOH model of an FOH force + leak)
     f = est.system_[0]
     assert np.max(np.abs(np.linalg.eigvals(f))) < 1.0
     assert out.states.shape == (acc.shape[0], 2 * model.n)
@@ -477,6 +488,6 @@ def test_jis_noise_parameter_is_acc_noise_std_as_in_the_kalman_estimators(models
 def test_uio_and_jis_nominal_accuracy(preset, jis_fitted):
     model, rec = preset
     uio = UnknownInputObserver().fit(model, DT)
-    for est, limit in ((uio, 0.25), (jis_fitted[model.name], 0.25)):  # measured 0.093-0.106
+    for est, limit in ((uio, 0.25), (jis_fitted[model.name], 0.25)):  # measured 0.073-0.081
         score = dynamic_nrmse(est.estimate(rec.acc, model.static_force).force, rec.force)
         assert score < limit, (type(est).__name__, model.name, score)
