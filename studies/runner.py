@@ -197,10 +197,12 @@ class FitSpec:
 
 
 def _fit(spec: FitSpec, nominal) -> Fitted:
+    from .runcache import cached_fit
+
     tags = spec.cls.all_tags()
-    est = spec.cls(**{k: _config._thaw(v) for k, v in spec.params})
+    params = {k: _config._thaw(v) for k, v in spec.params}
     try:
-        est.fit(nominal, spec.dt, sensor=spec.sensor)
+        est, _ = cached_fit(spec.cls, params, nominal, spec.dt, spec.sensor)
     except Exception as exc:  # reported as a failure of every row of this estimator
         msg = str(exc).splitlines()[0] if str(exc) else ""
         return Fitted(spec.label, spec.name, bool(tags["online"]), None,
