@@ -2,8 +2,10 @@
 
 Rows (all measured in this run, side by side):
 
-- ``luenberger-pso fit``: wall time of ``LuenbergerPSO().fit`` with the default
-  budget (target <= 60 s on one core) and evaluations per second, per preset;
+- ``luenberger-pso fit``: wall and CPU time of ``LuenbergerPSO().fit(model, dt,
+  sensor=Accelerometer())`` with the default budget (target <= 15 s on one
+  core; the CPU time is the figure to read on a shared machine) and
+  evaluations per second, per preset;
 - ``<estimator> estimate``: samples/s of ``estimate`` on a 60 s record at
   1 kHz (best of 3), for ``luenberger-pso``, ``uio``, ``jis``;
 - ``PSO vs DE``: final training cost (N) of the default PSO and of
@@ -23,6 +25,7 @@ from estimators.luenberger_pso import LuenbergerPSO
 from estimators.training import synthetic_training
 from estimators.uio import UnknownInputObserver
 from plant import Pantograph
+from plant.sensors import Accelerometer
 
 DT = 1e-3
 PRESETS = ("seed", "benchmark-3mass", "en50318-2mass")
@@ -48,12 +51,13 @@ def run() -> list[dict]:
     for name in PRESETS:
         model = Pantograph.preset(name)
         est = LuenbergerPSO()
-        t0 = time.perf_counter()
-        est.fit(model, DT)
-        wall = time.perf_counter() - t0
+        t0, c0 = time.perf_counter(), time.process_time()
+        est.fit(model, DT, sensor=Accelerometer())
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         fitted[name] = est
         rows.append(_row(f"luenberger-pso fit {name}", "wall time", wall, "s",
-                         f"{est.n_particles}x{est.n_iter} = {est.nfev_} evals, target <= 60 s"))
+                         f"{est.n_particles}x{est.n_iter} = {est.nfev_} evals, target <= 15 s"))
+        rows.append(_row(f"luenberger-pso fit {name}", "CPU time", cpu, "s", "default sensor"))
         rows.append(_row(f"luenberger-pso fit {name}", "evaluations/s", est.nfev_ / wall, "1/s"))
 
     model = Pantograph.preset("benchmark-3mass")
@@ -67,7 +71,7 @@ def run() -> list[dict]:
 
     for name in PRESETS:
         est = fitted[name]
-        problem = est.tuning_problem(Pantograph.preset(name), DT)
+        problem = est.tuning_problem(Pantograph.preset(name), DT, sensor=Accelerometer())
         dim = len(problem.bounds)
         popsize = 5
         maxiter = est.nfev_ // (popsize * dim) - 1
