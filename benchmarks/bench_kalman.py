@@ -1,11 +1,15 @@
 """Throughput of the Kalman-type estimators: fast path vs filterpy's plain loop.
 
-On one 60 s record at 1 kHz (``synthetic_training`` of the ``seed`` preset),
-in one process, side by side: ``akf`` and ``akf-rts`` with ``method="fast"``
-(steady-state gain, vectorised LTI recursions) and ``method="filterpy"``
-(filterpy's ``KalmanFilter`` predict/update loop, plus ``rts_smoother``), the
-ratio of the two, and the agreement of their force estimates; the maximum-
-likelihood fit time of ``gplfm`` and its fast estimate throughput.
+On one 60 s record at 1 kHz (``synthetic_training`` of the ``seed`` preset,
+switched on in motion), in one process, side by side, without a sensor and
+with the default :class:`plant.sensors.Accelerometer` told to the estimator
+(its anti-alias states in the model): ``akf`` and ``akf-rts`` with
+``method="fast"`` (steady-state gain, vectorised LTI recursions, plus the
+closed-form correction for the wide prior of the first sample) and
+``method="filterpy"`` (filterpy's ``KalmanFilter`` predict/update loop from
+the same prior, plus ``rts_smoother``), the ratio of the two, and the
+agreement of their force estimates; the maximum-likelihood fit time of
+``gplfm`` and its fast estimate throughput.
 
 Fast paths are timed as the best of ``REPEATS`` runs (they take milliseconds
 and a busy machine adds noise); the filterpy loops once (seconds). Throughput
@@ -42,40 +46,45 @@ def run() -> list[dict]:
     from estimators.gplfm import GaussianProcessLatentForce
     from estimators.training import synthetic_training
     from plant import Pantograph
+    from plant.sensors import Accelerometer
 
     model = Pantograph.preset(PRESET)
-    rec = synthetic_training(model, DT, seed=SEED, duration=DURATION)
-    n = rec.acc.shape[0]
     threads = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
-    where = f"{PRESET} preset, {n} samples at {1 / DT:g} Hz, OPENBLAS_NUM_THREADS={threads}"
     rows: list[dict] = []
 
     def row(bench, metric, value, unit, note=""):
         rows.append({"benchmark": bench, "metric": metric, "value": float(value),
                      "unit": unit, "note": note})
 
-    for name, cls in (("akf", AugmentedKalmanFilter), ("akf-rts", AugmentedKalmanSmoother)):
-        fast = cls().fit(model, DT)
-        slow = cls(method="filterpy").fit(model, DT)
-        t_fast, out_fast = _best(lambda est=fast: est.estimate(rec.acc, rec.static_force))
-        t0 = time.perf_counter()
-        out_slow = slow.estimate(rec.acc, rec.static_force)
-        t_slow = time.perf_counter() - t0
-        diff = np.abs(out_fast.force - out_slow.force).max()
-        row(f"{name} fast", "throughput", n / t_fast, "samples/s",
-            f"best of {REPEATS}; {where}")
-        row(f"{name} filterpy loop", "throughput", n / t_slow, "samples/s", where)
-        row(f"{name}", "speed-up fast/filterpy", t_slow / t_fast, "x", "same run, same record")
-        row(f"{name}", "max |force fast - filterpy|", diff, "N", "every sample, none skipped")
+    for label, sensor in (("", None), (" +sensor", Accelerometer())):
+        rec = synthetic_training(model, DT, seed=SEED, duration=DURATION, sensor=sensor)
+        n = rec.acc.shape[0]
+        where = f"{PRESET} preset, {n} samples at {1 / DT:g} Hz, OPENBLAS_NUM_THREADS={threads}"
+        for name, cls in (("akf", AugmentedKalmanFilter), ("akf-rts", AugmentedKalmanSmoother)):
+            fast = cls().fit(model, DT, sensor=sensor)
+            slow = cls(method="filterpy").fit(model, DT, sensor=sensor)
+            t_fast, out_fast = _best(lambda est=fast: est.estimate(rec.acc, rec.static_force))
+            t0 = time.perf_counter()
+            out_slow = slow.estimate(rec.acc, rec.static_force)
+            t_slow = time.perf_counter() - t0
+            diff = np.abs(out_fast.force - out_slow.force).max()
+            tag = f"{name}{label}"
+            row(f"{tag} fast", "throughput", n / t_fast, "samples/s",
+                f"best of {REPEATS}; {fast.kalman_.dim} states; {where}")
+            row(f"{tag} filterpy loop", "throughput", n / t_slow, "samples/s", where)
+            row(tag, "speed-up fast/filterpy", t_slow / t_fast, "x", "same run, same record")
+            row(tag, "max |force fast - filterpy|", diff, "N",
+                "every sample from the wide prior, none skipped")
 
-    t0 = time.perf_counter()
-    gp = GaussianProcessLatentForce().fit(model, DT)
-    t_fit = time.perf_counter() - t0
-    row("gplfm", "fit time (ML)", t_fit, "s",
-        f"{gp.n_evaluations_} likelihood evaluations on a 20 s training record; "
-        f"l = {gp.length_scale_:.4g} s, sigma_f = {gp.force_std_:.4g} N")
-    t_gp, _ = _best(lambda: gp.estimate(rec.acc, rec.static_force))
-    row("gplfm fast", "throughput", n / t_gp, "samples/s", f"filter + RTS; {where}")
+        t0 = time.perf_counter()
+        gp = GaussianProcessLatentForce().fit(model, DT, sensor=sensor)
+        t_fit = time.perf_counter() - t0
+        row(f"gplfm{label}", "fit time (ML)", t_fit, "s",
+            f"{gp.n_evaluations_} likelihood evaluations on a 20 s training record; "
+            f"l = {gp.length_scale_:.4g} s, sigma_f = {gp.force_std_:.4g} N")
+        t_gp, _ = _best(lambda est=gp: est.estimate(rec.acc, rec.static_force))
+        row(f"gplfm{label} fast", "throughput", n / t_gp, "samples/s",
+            f"RTS smoother from the wide prior; {where}")
     return rows
 
 

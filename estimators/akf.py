@@ -28,15 +28,26 @@ makes the pair observable (Naets, Cuadrado & Desmet 2015). It acts as a
 high-pass on the force estimate: the looser ``dummy_std``, the lower the
 corner (and the slower the filter's slowest pole).
 
-The filter runs in steady state (``method="fast"``, the default): the gain
-comes from the discrete algebraic Riccati equation and the filter is applied
-to the whole record as a linear time-invariant recursion
-(:mod:`estimators._kalman`). The prior of the first sample is ``N(0,
-P_inf)`` (static equilibrium, with the steady-state uncertainty), from which
-the time-varying Kalman filter keeps ``P = P_inf``: the fast path is the exact
-Kalman filter, not an approximation after a transient. ``method="filterpy"``
-runs filterpy's ``KalmanFilter`` predict/update loop on the same model
-(slow; for tests and benchmarks). The estimate is causal.
+With a sensor (``fit(..., sensor=...)``, tag ``uses_sensor``), the model
+also carries the sensor's anti-alias filter on both channels (its states
+follow the pantograph's, :mod:`estimators._kalman_model`), the whole chain
+discretised exactly (Van Loan), and the measured channels are the filter
+outputs: the filter's lag is in the model instead of in the force estimate.
+The measurement noise is the data sheet's (``noise_rms²`` plus ``q²/12`` of
+the quantisation) unless ``acc_noise_std`` is given. The dummy row stays on
+the pantograph's head-suspension deflection. Without a sensor the model is
+the pantograph alone with 0.05 m/s² of white noise.
+
+The record starts whenever the logger is switched on, with the pantograph
+in motion. The prior of the first sample is wide: the stationary covariance
+of the chain when the random walk is replaced by a first-order Gauss-Markov
+force of std ``PRIOR_FORCE_STD = 50 N`` with the same intensity
+(:func:`random_walk_model`). The estimate is the exact Kalman filter from
+that prior, computed as the steady-state filter (gain from the DARE, a
+vectorised LTI recursion) plus a closed-form correction for the prior
+(:mod:`estimators._kalman_filter`); ``method="filterpy"`` runs filterpy's
+``KalmanFilter`` predict/update loop from the same prior (slow; for tests
+and benchmarks). The estimate is causal.
 
 References
 ----------
@@ -62,19 +73,30 @@ accelerations cannot see. Expressing the default through ``k_N`` keeps it
 meaningful across presets whose head springs differ by a factor 44
 (160 N/m in ``seed`` to 7000 N/m in ``benchmark-3mass``).
 
+Measured on the EN 50318 replay (``benchmarks/scenarios.py``, 250 / 300
+km/h, ``seed`` pantograph, default sensor): dynamic NRMSE 0.080 / 0.097 told
+the sensor, 0.100 / 0.121 not told; switched on 2 s before the report
+window the same within 0.002, mean errors within 1 N of the at-rest start's.
+What bounds it is causality: the anti-alias filter delays the measured
+accelerations by ``sensor.delay_s`` (1.66 ms at 1 kHz); a causal estimate
+of the force at ``t`` sees the head's response to it only through that lag
+(see the report of the "Honest scenarios" issue for the measurement).
+
 Assumptions
 -----------
-Linear nominal model known exactly; white accelerometer noise of
-``acc_noise_std`` on both channels; the record starts at the static
-equilibrium under F0; the mean force is the F0 prior.
+Linear nominal model known exactly; white accelerometer noise (the data
+sheet's, or ``acc_noise_std``) on both channels; the anti-alias filter of the
+given sensor (an ideal sampler without one); the record starts in operation,
+its first state drawn from the wide prior; the mean force is the F0 prior.
 
 Known failure modes
 -------------------
 - The mean and the slow part of P are set by the prior and the dummy, not by
   the data: force content well below the dummy corner (a fraction of a Hz
   with the defaults) is attenuated; a drifting mean is not followed.
-- Model errors (head mass above all, see DESIGN §3) bias the force at and
-  above the head-suspension resonance one for one.
+- Model errors (head mass above all: the force readout is ``m_N`` times the
+  head acceleration plus the suspension force) bias the force at and above
+  the head-suspension resonance one for one.
 - A random walk is a poor model of a band-limited force: too small a
   ``force_rw_std`` lags the force, too large a one passes accelerometer noise
   times the head mass.

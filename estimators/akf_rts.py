@@ -8,14 +8,26 @@ top-mass accelerations plus a dummy zero measurement of the head-suspension
 deflection) followed by the RTS backward pass, so the estimate at sample k
 uses the whole record.
 
-In steady state the RTS gain ``G = P_post F' P_prior^-1`` is constant, and the
-backward pass ``xs[k] = x_post[k] + G (xs[k+1] - F x_post[k])`` is an
-anti-causal LTI filter; the default ``method="fast"`` runs it vectorised
-(:mod:`estimators._kalman`), exact for the prior ``N(0, P_inf)`` of the first
-sample (see :mod:`estimators.akf`). The smoothed force variance is computed
-exactly, including its rise towards the filtered value at the end of the
-record. ``method="filterpy"`` runs filterpy's ``KalmanFilter`` loop and
+With a sensor, the model carries the anti-alias filter's states and the
+data sheet's noise, as in :mod:`estimators.akf`. The record starts in
+motion: the prior of the first sample is the wide prior of
+:mod:`estimators.akf`. The smoothed estimate from that prior is computed
+exactly as the steady-state smoother (RTS gain ``G = P_post F' P_prior^-1``
+constant, the backward pass an anti-causal LTI filter run vectorised) of the
+record corrected by the estimated initial offset, in closed form
+(:mod:`estimators._kalman_smoother`): no samples are run differently and none
+are skipped. The backward pass carries what the whole record says about the
+state back to the start, so the unknown start costs the smoother far less
+than the filter. The smoothed force variance is exact, including its rise
+towards the filtered value at both ends of the record. ``method="filterpy"``
+runs filterpy's ``KalmanFilter`` loop from the same prior and
 ``rts_smoother`` on the same model.
+
+Measured on the EN 50318 replay (``benchmarks/scenarios.py``, 250 / 300 km/h,
+``seed`` pantograph, default sensor): dynamic NRMSE 0.004 / 0.002 told the
+sensor, 0.095 / 0.117 not told (the smoother cannot undo a lag it does not
+know of); switched on 2 s before the report window 0.006 / 0.004, mean errors
+within 0.1 N of the at-rest start's.
 
 References
 ----------
@@ -29,16 +41,18 @@ Mechanical Systems and Signal Processing 50-51, 235-248.
 Defaults
 --------
 The same as ``akf`` (``force_rw_std = 50 N/sqrt(s)``, dummy ``200 N / k_N``),
-so that the two differ only by the backward pass. On the tuning records
-(seeds 0, 1, 2 of the three presets) the smoother scores a mean dynamic NRMSE
-of 0.030 at these defaults; the best point of the tuning grid (20 N/sqrt(s),
-100 N) scores 0.027.
+so that the two differ only by the backward pass; see :mod:`estimators.akf`
+for the measurements on the tuning records.
 
 Assumptions and known failure modes
 -----------------------------------
 As :mod:`estimators.akf`, and: offline only (the whole record is needed);
 the last ~1 s of the record is only filtered, not smoothed (the smoothed
-variance shows it).
+variance shows it); a record switched on in motion has no start-up transient
+to reveal the force level, so the slow part of the force near the start is
+known only through the dummy (time constant 5-14 s with the defaults): on
+records of 4-5 s the dynamic NRMSE rises from 0.004 / 0.002 at rest to
+0.006 / 0.004.
 """
 
 from __future__ import annotations

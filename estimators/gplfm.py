@@ -16,23 +16,41 @@ appended to the pantograph states ``x`` (relative to static equilibrium),
 the force driving the chain through ``B``; the joint model is discretised
 exactly at ``dt`` (matrix exponential, Van Loan for the process noise). The
 measurements are the two top-mass accelerations, ``z = C x + D p`` with white
-noise of ``acc_noise_std``. The Matérn model is mean-reverting (its poles are
+noise. With a sensor (tag ``uses_sensor``) the model also carries its
+anti-alias filter on both channels (the measured channels are the filter
+outputs, the chain discretised exactly with the Matérn force,
+:mod:`estimators._kalman_model`) and the noise is the data sheet's
+(``noise_rms²`` + ``q²/12``) unless ``acc_noise_std`` is given (0.05 m/s²
+without a sensor). The Matérn model is mean-reverting (its poles are
 at ``-λ``), so no dummy measurement is needed: the augmented pair is
 observable (checked in the tests by the PBH rank at every eigenvalue).
 
 The hyperparameters ``(ℓ, σ_f)`` are fitted by maximum likelihood on a
 training record: the exact innovation log-likelihood of the accelerations
-under the steady-state filter (prior ``N(0, P_inf)``), maximised over
+under the wide prior below (steady-state filter plus its closed-form prior
+correction, :func:`estimators._kalman_filter.log_likelihood`), maximised over
 ``(log ℓ, log σ_f)`` from the best point of a fixed coarse grid with
 scipy's L-BFGS-B (deterministic; bounds ``ℓ`` in ``[2 dt, 10 s]``, ``σ_f`` in
 ``[0.1, 1e4] N``). The noise std is fixed (a property of the sensor, not of
 the force). With ``training=None`` the record is
-``synthetic_training(model, dt, seed=training_seed)``. Either hyperparameter
+``synthetic_training(model, dt, seed=training_seed, sensor=sensor)``: it is
+measured through the same sensor (anti-alias filter, noise) and starts in
+motion, like the records the estimator is scored on. Either hyperparameter
 can be fixed instead by passing it.
 
-The estimate is the RTS-smoothed ``p`` (offline), in steady state by default
-(``method="fast"``, see :mod:`estimators._kalman`); ``method="filterpy"``
-runs filterpy's loop and ``rts_smoother`` on the same model.
+The record starts whenever the logger is switched on: the prior of the first
+sample is the stationary covariance of the joint model (the Matérn force is
+stationary, so this is the distribution of the state at a random instant in
+operation under the model). The estimate is the RTS-smoothed ``p``
+(offline) from that prior, computed exactly as the steady-state smoother
+plus a closed-form correction for the prior (``method="fast"``, see
+:mod:`estimators._kalman_smoother`); ``method="filterpy"`` runs filterpy's
+loop from the same prior and ``rts_smoother`` on the same model.
+
+Measured on the EN 50318 replay (``benchmarks/scenarios.py``, 250 / 300
+km/h, ``seed`` pantograph, default sensor): dynamic NRMSE 0.031 / 0.022 told
+the sensor, 0.100 / 0.120 not told; switched on 2 s before the report window
+0.053 / 0.048 (mean errors within 0.4 N and 1 N of the at-rest start's).
 
 References
 ----------
@@ -49,17 +67,22 @@ Defaults
 and span harmonics), so a twice-differentiable prior fits it better: on the
 training record its maximised log-likelihood exceeds that of 3/2 by about
 3000 on every preset, and its mean dynamic NRMSE on the tuning records
-(seeds 0, 1, 2) is lower (seed 0.093 vs 0.105, benchmark-3mass 0.068 vs
-0.076, en50318-2mass 0.035 vs 0.037). The fitted values are then close to
-``ℓ = 0.052-0.055 s``, ``σ_f = 64-70 N`` on all presets. ``acc_noise_std =
-0.05 m/s²`` is the plant's default sensor noise. ``training_seed = 2019``
-(the year of the reference) is distinct from every scoring seed.
+(seeds 0, 1, 2; measured with the at-rest records and the steady-state prior
+of the previous design) is lower (seed 0.093 vs 0.105, benchmark-3mass
+0.068 vs 0.076, en50318-2mass 0.035 vs 0.037). With the default sensor and
+the records switched on in motion the fit on ``seed`` gives ``ℓ = 0.057 s``,
+``σ_f = 77 N`` (62 likelihood evaluations). ``acc_noise_std = None``: the
+noise is the sensor's, a property of the sensor and not of the force.
+``training_seed = 2019`` (the year of the reference) is distinct from every
+scoring seed.
 
 Assumptions
 -----------
-Linear nominal model known exactly; white accelerometer noise; a stationary
-force whose spectrum the Matérn prior describes; training data from the same
-kind of operation as the scored record; the mean force is the F0 prior.
+Linear nominal model known exactly; white accelerometer noise and the given
+sensor's anti-alias filter (an ideal sampler without one); a stationary
+force whose spectrum the Matérn prior describes; the record starts in
+operation; training data from the same kind of operation as the scored
+record; the mean force is the F0 prior.
 
 Known failure modes
 -------------------
@@ -67,7 +90,10 @@ Known failure modes
   power at 0.02-0.3 Hz that a catenary force (band 0.3-20 Hz) does not have;
   there, noise double-integrated through the pantograph becomes a slow
   wander of the estimate (a few N). Linear trends are as invisible as the
-  mean (double zero at s = 0).
+  mean (double zero at s = 0). A record switched on in motion has no
+  start-up transient to reveal the slow part of the force, so the wander
+  is larger near the start (EN 50318 replay: 0.053 / 0.048 against
+  0.031 / 0.022 from rest, window 2 s after the switch-on).
 - Maximum likelihood tunes to the training record: a force spectrum that
   differs (another speed, another catenary) makes the prior wrong.
 - Model errors, head mass above all, bias the force above the head-suspension
