@@ -340,6 +340,21 @@ def test_page_with_every_task_failed(tmp_path):
                            "message": "diverged"}])
     html = report.export(tmp_path, FakeStore(meta(), empty, fails))["index"].read_text("utf-8")
     assert "every task failed" in html and "diverged" in html
+    assert "<img" not in html
+
+
+def test_failures_grouped_by_estimator_and_message():
+    rows = [{"task_key": f"v={v}|u={u}", "speed_kmh": v, "uncertainty_pct": u, "draw": d,
+             "sensor_case": "default", "label": lab, "message": msg}
+            for v in (250.0, 300.0) for u in (0.0, 10.0) for d in range(3)
+            for lab, msg in (("gplfm", "AttributeError: x"), ("jis", "diverged"))
+            if lab == "gplfm" or (v == 300.0 and d == 0)]
+    groups = tables.failure_groups(pd.DataFrame(rows))
+    assert groups["estimator"].tolist() == ["gplfm", "jis"]
+    assert groups["rows"].tolist() == [12, 2]
+    assert groups.iloc[0]["speeds km/h"] == "250, 300"
+    assert groups.iloc[1]["speeds km/h"] == "300" and groups.iloc[1]["uncertainty %"] == "0, 10"
+    assert groups.iloc[1]["first task"] == "v=300.0|u=0.0"
 
 
 def test_robustness_sized_page_is_small(tmp_path):
@@ -351,3 +366,50 @@ def test_robustness_sized_page_is_small(tmp_path):
                       series=series(speeds=speeds, labels=labels, seconds=8.0))
     size = report.export(tmp_path, store)["index"].stat().st_size
     assert size < 5e6, size
+
+
+# ---- a real study, end to end ----------------------------------------------------------
+
+TINY = """
+kind = "robustness"
+estimators = ["inertial", "akf-rts", { name = "akf", label = "<script>alert(1)</script>" }]
+
+[plant]
+catenary = "en50318-2002"
+source_pantograph = "en50318-2mass"
+pantograph = "seed"
+mode = "replay"
+
+[scenario]
+speeds_kmh = [250]
+uncertainty_pct = [0, 10]
+runs = 2
+corner = true
+"""
+
+
+def test_tiny_real_study_exports_its_report(tmp_path):
+    from studies.cli import main
+    from studies.store import Store
+
+    config = tmp_path / "tiny.toml"
+    config.write_text(TINY, "utf-8")
+    out = tmp_path / "out"
+    assert main(["study", "tiny", "--config", str(config), "--serial", "--quiet", "--seed", "5",
+                 "--out", str(out)]) == 0
+    scores = pd.read_csv(out / "scores.csv")
+    failures = Store(out / "study.sqlite").failures()
+    # u = 0: draws 0, 1; u = 10: the corner and draws 0, 1; three estimators
+    assert len(scores) + len(failures) == 5 * 3
+    summ = pd.read_csv(out / "summary.csv")
+    assert set(summ["signal"]) <= {"truth", "inertial", "akf-rts", "<script>alert(1)</script>"}
+    assert (summ["signal"] == "truth").sum() == 2
+    html = (out / "index.html").read_text("utf-8")
+    assert "<script" not in html and "&lt;script&gt;alert(1)&lt;/script&gt;" in html
+    assert re.findall(r'<section id="([^"]+)"', html)[:2] == ["recommendation", "ranking"]
+    assert "seed_entropy</dt><dd>5" in html
+    _check_pngs(html)
+    again = report.export(tmp_path / "again", Store(out / "study.sqlite"))
+    for name, path in (("scores.csv", again["scores"]), ("summary.csv", again["summary"]),
+                       ("index.html", again["index"])):
+        assert (out / name).read_bytes() == path.read_bytes(), name

@@ -11,12 +11,15 @@ from __future__ import annotations
 
 import base64
 import io
+import warnings
 
 import numpy as np
 import pandas as pd
 import seaborn as sns
+from matplotlib import MatplotlibDeprecationWarning
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullLocator
 
 from estimators.scoring import lowpass
 
@@ -25,6 +28,8 @@ from .tables import HEADLINE, per_label
 
 #: Resolution of every figure (dots per inch): small pages, readable labels.
 DPI = 90
+#: Gain axis of the |P̂/P| figure (the caption says it is clipped there).
+GAIN_LIMITS = (0.2, 5.0)
 _LABEL = "dynamic NRMSE"
 
 
@@ -104,8 +109,10 @@ def error_vs_uncertainty(rows: pd.DataFrame) -> str | None:
         return None
     labels = sorted(rnd["label"].unique())
     fig, axes = _figure(max(6.0, 1.1 * len(labels) + 2), 3.4)
-    sns.boxplot(data=rnd, x="label", y=HEADLINE, hue="uncertainty_pct", order=labels,
-                ax=axes[0][0], fliersize=2, linewidth=0.8, palette="crest")
+    with warnings.catch_warnings():  # seaborn 0.13 passes matplotlib's deprecated vert=
+        warnings.simplefilter("ignore", MatplotlibDeprecationWarning)
+        sns.boxplot(data=rnd, x="label", y=HEADLINE, hue="uncertainty_pct", order=labels,
+                    ax=axes[0][0], fliersize=2, linewidth=0.8, palette="crest")
     axes[0][0].set(xlabel="", ylabel=_LABEL)
     axes[0][0].legend(title="uncertainty (%)", fontsize="small")
     axes[0][0].tick_params(axis="x", labelrotation=20)
@@ -216,13 +223,22 @@ def transfer(entries: list[dict]) -> tuple[str | None, list[dict]]:
             ax.plot(tf.freq_hz, tf.gain, color=colour, lw=0.8, alpha=0.3)
             ax.plot(tf.freq_hz, trusted, color=colour, lw=1.2, label=entry["label"])
         ax.axhline(1.0, color="black", lw=0.6)
-        ax.set(xscale="log", yscale="log", ylim=(0.1, 10.0), title=f"{speed:g} km/h",
-               xlabel="frequency (Hz)")
+        _log_axes(ax)
+        ax.set(title=f"{speed:g} km/h", xlabel="frequency (Hz)")
         notes.append({"speed_kmh": speed, "df_hz": tf.df_hz, "segment_s": tf.segment_s,
                       "segments": tf.segments})
     axes[0][0].set_ylabel("|P̂/P|")
-    axes[0][-1].legend(fontsize="x-small")
+    axes[0][-1].legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return data_uri(fig), notes
+
+
+def _log_axes(ax) -> None:
+    # log-log with plain-number ticks: gains of 0.5 and 2 are equally far from 1
+    ax.set(xscale="log", yscale="log", xlim=(0.45, 22.0), ylim=GAIN_LIMITS)
+    for axis, values in ((ax.xaxis, (0.5, 1, 2, 5, 10, 20)), (ax.yaxis, (0.25, 0.5, 1, 2, 4))):
+        axis.set_major_locator(FixedLocator(values))
+        axis.set_major_formatter(FormatStrFormatter("%g"))
+        axis.set_minor_locator(NullLocator())
 
 
 def sensor_cases(table: pd.DataFrame, order: list) -> str | None:

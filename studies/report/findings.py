@@ -98,10 +98,15 @@ def _cause(scores, rows, case, speed, best) -> str:
     best_rows = rows[(rows["speed_kmh"] == speed) & (rows["label"] == best["label"])]
     e95, floor = best["p95"], _floor95(best_rows)
     e0 = _exact_model_p95(scores, case, speed, best["label"])
+    if floor > 0 and e95 < floor:
+        return (f"model error dominates: the p95 error of {best['label']} ({e95:.3f}) is even "
+                f"below the head-mass floor (p95 of |δm/m| over the draws, {floor:.3f}), which "
+                f"binds only the force above the head-suspension resonance; part of this force "
+                f"lies below it")
     if floor > 0 and e95 <= FLOOR_FACTOR * floor:
         return (f"model error dominates: the head-mass floor (p95 of |δm/m| over the draws, "
                 f"{floor:.3f}) is {floor / e95:.0%} of the p95 error of {best['label']} "
-                f"({e95:.3f}) and no estimator can go below it")
+                f"({e95:.3f}), and above the head-suspension resonance no estimator goes below it")
     if e0 is not None and e0 <= MODEL_SHARE * e95:
         return (f"model error dominates: with the exact model {best['label']} scores {e0:.3f} "
                 f"against {e95:.3f} at {case['uncertainty_pct']:g} % uncertainty "
@@ -118,7 +123,8 @@ def _limit_sentence(scores, rows, case, speed, ranks) -> str:
         return (f"All {len(p95)} estimators score alike here (p95 {lo:.3f}-{hi:.3f}), "
                 f"so what limits them is common to all: {cause}.")
     if len(p95) > 1:
-        return f"The estimators differ (p95 {lo:.3f}-{hi:.3f}); for the best, {cause}."
+        return (f"The estimators differ (p95 {lo:.3f}-{hi:.3f}), so the method matters; "
+                f"for the best one, {cause}.")
     return f"For {best['label']}, {cause}."
 
 

@@ -38,7 +38,8 @@ def _key(value) -> str:
 
 
 def html_table(frame: pd.DataFrame, uuid: str, precision: int = 3,
-               gradient: list | None = None, index_names: bool = True) -> Markup:
+               gradient: list | None = None, index_names: bool = True,
+               index: bool = True) -> Markup:
     """A DataFrame as an escaped HTML table (pandas Styler), fixed id, optional heat map.
 
     Parameters
@@ -53,6 +54,8 @@ def html_table(frame: pd.DataFrame, uuid: str, precision: int = 3,
         Columns shaded by value (light = low), over all of them together.
     index_names : bool
         Show the index names (a header row of their own).
+    index : bool
+        Show the index at all (False for a plain row number).
 
     Returns
     -------
@@ -63,7 +66,9 @@ def html_table(frame: pd.DataFrame, uuid: str, precision: int = 3,
            .format(precision=precision, na_rep="–", escape="html")
            .format_index(_key, escape="html", axis=0)
            .format_index(_key, escape="html", axis=1))
-    if not index_names:
+    if not index:
+        sty = sty.hide(axis="index")
+    elif not index_names:
         sty = sty.hide(axis="index", names=True)
     if gradient:
         sty = sty.background_gradient(cmap="YlOrRd", axis=None, subset=gradient)
@@ -93,6 +98,8 @@ def provenance(meta: dict) -> list[tuple[str, str]]:
         value = meta[field]
         if field == "argv":
             value = shlex.join(str(a) for a in value)
+        elif field == "wall_s" and isinstance(value, int | float):
+            value = f"{value:.1f}"
         elif isinstance(value, dict | list):
             value = _json(value)
         out.append((field, str(value)))
@@ -159,7 +166,9 @@ def _scored(scores, summ, series, meta) -> dict:
     pivot = tables.headline_pivot(rows)
     uri, resolution = figures.transfer([e for e in series
                                         if e["sensor_case"] == case["sensor_case"]])
+    ranked = set(rows["label"])
     return {
+        "unranked": [e["label"] for e in meta.get("estimators", []) if e["label"] not in ranked],
         "case_text": _case_text(case, len(tables.random_draws(rows)["draw"].unique())),
         "recommendations": findings.recommend(scores),
         "pivot": html_table(pivot, "headline", gradient=list(pivot.columns)),
@@ -196,7 +205,7 @@ def context(store) -> dict:
            "n_rows": len(scores), "provenance": provenance(meta),
            "estimators": estimator_table(meta),
            "config": json.dumps(meta.get("config", {}), indent=2, sort_keys=True, default=str),
-           "failures": (html_table(failures.reset_index(drop=True), "failures")
+           "failures": (html_table(tables.failure_groups(failures), "failures", index=False)
                         if len(failures) else None),
            "n_failures": len(failures), "scored": None}
     if len(scores):

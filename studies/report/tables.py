@@ -330,3 +330,33 @@ def signal_statistics(summ: pd.DataFrame, speed: float, case: dict) -> pd.DataFr
     table = pd.concat([truth, est]).set_index("signal")[list(SIGNAL_STATS)]
     table.index.name = "signal"
     return table
+
+
+def failure_groups(failures: pd.DataFrame) -> pd.DataFrame:
+    """Failed rows grouped by estimator and message: how many, where, one task to look at.
+
+    Parameters
+    ----------
+    failures : DataFrame
+        ``store.failures()``.
+
+    Returns
+    -------
+    DataFrame
+        Columns ``estimator, message, rows, speeds km/h, uncertainty %,
+        sensor cases, first task``, most frequent first.
+    """
+    def values(col):
+        return lambda x: ", ".join(f"{v:g}" if isinstance(v, float) else str(v)
+                                   for v in sorted(x.unique()))
+
+    out = (failures.sort_values(["task_key", "label"], kind="stable")
+           .groupby(["label", "message"], sort=True)
+           .agg(rows=("task_key", "size"), speeds=("speed_kmh", values("speed_kmh")),
+                levels=("uncertainty_pct", values("uncertainty_pct")),
+                cases=("sensor_case", values("sensor_case")), first=("task_key", "first"))
+           .reset_index())
+    out.columns = ["estimator", "message", "rows", "speeds km/h", "uncertainty %",
+                   "sensor cases", "first task"]
+    return out.sort_values(["rows", "estimator"], ascending=[False, True],
+                           kind="stable").reset_index(drop=True)
