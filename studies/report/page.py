@@ -129,10 +129,13 @@ def estimator_table(meta: dict) -> Markup | None:
     return html_table(pd.DataFrame(rows, index=index), "estimators", index_names=False)
 
 
-def _case_text(case: dict, n_draws: int) -> str:
-    told = {None: "", True: ", estimators told the sensor", False: ", not told"}
+def _case_text(case: dict, rows: pd.DataFrame) -> str:
+    told = {True: ", estimators told the sensor", False: ", estimators not told the sensor"}
+    told_values = set(rows["sensor_told"])
+    n_draws = len(tables.random_draws(rows)["draw"].unique())
     return (f"at {case['uncertainty_pct']:g} % parameter uncertainty, sensor case "
-            f"{case['sensor_case']}{told[case['sensor_told']]}; p95 over {n_draws} random draws")
+            f"{case['sensor_case']}{told[told_values.pop()] if len(told_values) == 1 else ''}; "
+            f"p95 over {n_draws} random draws")
 
 
 def _sensor_section(scores: pd.DataFrame, meta: dict) -> dict:
@@ -169,7 +172,7 @@ def _scored(scores, summ, series, meta) -> dict:
     ranked = set(rows["label"])
     return {
         "unranked": [e["label"] for e in meta.get("estimators", []) if e["label"] not in ranked],
-        "case_text": _case_text(case, len(tables.random_draws(rows)["draw"].unique())),
+        "case_text": _case_text(case, rows),
         "recommendations": findings.recommend(scores),
         "pivot": html_table(pivot, "headline", gradient=list(pivot.columns)),
         "ranking": html_table(tables.ranking(rows), "ranking"),

@@ -193,9 +193,9 @@ def headline_case(scores: pd.DataFrame) -> dict:
         the study has one value only).
     """
     cases = sorted(scores["sensor_case"].unique())
-    told = sorted(scores["sensor_told"].unique())
-    return {"uncertainty_pct": float(scores["uncertainty_pct"].max()),
-            "sensor_case": "default" if "default" in cases else cases[0],
+    case = "default" if "default" in cases else cases[0]
+    told = set(scores.loc[scores["sensor_case"] == case, "sensor_told"])
+    return {"uncertainty_pct": float(scores["uncertainty_pct"].max()), "sensor_case": case,
             "sensor_told": True if len(told) > 1 else None}
 
 
