@@ -1,12 +1,16 @@
 """Compensation of the anti-alias filter's lag for estimators that read the force directly.
 
-``luenberger-pso``, ``uio`` and ``inertial`` all read the force from the
-top-mass equation, ``p̂ = -m_N a_N - (head suspension force)``, with the
-*measured* head acceleration in it. Their method has no place for the
+``luenberger-pso``, ``uio``, ``jis`` and ``inertial`` all read the force from
+the top-mass equation, ``p̂ = -m_N a_N - (head suspension force)``, with the
+*measured* head acceleration in it. Their methods have no place for the
 anti-alias filter's states: with the filter in the model the direct
 feedthrough D vanishes (the chain from force to logged acceleration has
-relative degree 4), so the readout ``D⁺ (y - C x̂)`` and the decoupling of
-``uio`` no longer exist. They compensate the filter instead.
+relative degree 4), so the readout ``D⁺ (y - C x̂)``, the decoupling of
+``uio`` and the feedthrough formulation of ``jis`` no longer exist (why the
+no-feedthrough formulation is no way out is measured in :mod:`estimators.jis`).
+``luenberger-pso``, ``uio`` and ``jis`` compensate the filter instead;
+``inertial`` was measured worse with the compensation and ignores the sensor
+(see its docstring).
 
 The compensation
 ----------------

@@ -88,7 +88,8 @@ poles (natural frequency Hz / damping) are: ``seed`` 0.35/0.08 (pair),
 0.37/0.48 (pairs), 2.81 and 0.27 (reals); ``en50318-2mass`` 0.10/0.29
 (pair), 11.0 and 11.0 (reals). None is on the ``freq_range`` box edge any
 more (before, 5 of 6 sat on 0.05 Hz: the search box, not the PSO, chose
-them), so the box stays. Fit time 9-19 s (30 x 40).
+them), so the box stays. Fit time 7-10 s of CPU per preset (30 x 40;
+wall 19-26 s measured on a shared, loaded 2-core machine).
 
 PSO against hand-placed poles, on held-out records
 (``synthetic_training`` seeds 100-102 through the default sensor, never
@@ -98,7 +99,21 @@ at the bandwidth best on the tuning seeds 0-2 (1-50 Hz tried; 3, 5 and
 3 Hz) scores 0.69 / 1.07 / 0.94 -- no better than the trivial P̂ = F0.
 PSO does beat the hand-placed poles: the useful pole sets are far from a
 pattern (slow lightly damped pairs next to the model's zeros plus fast
-reals).
+reals). On the EN 50318 replay (``seed`` pantograph, default sensor) the
+same holds: PSO 0.077 / 0.060 against 0.74 / 0.67 (Butterworth at 3 Hz) and
+0.75 / 0.67 (open-loop poles with damping raised to 0.7) at 250 / 300 km/h.
+
+Unknown start: the observer starts at x̂ = 0 and forgets the switch-on state
+with its own poles; the PSO objective, computed on a record that starts in
+motion, decides how fast. Tried on the ``seed`` preset and rejected
+(held-out seeds 100-102, scored 2-4 s after a switch-on at 5 s): the
+objective on 5 s segments each restarted from zero (dynamic RMSE: poles on
+the 0.05 Hz edge and a 20 N mean error; total RMSE: no change), the total
+RMSE over the record (worse: 0.20 against 0.16 overall), and the
+least-squares start of ``uio`` over the modes slower than 2 s (mixed: 0.13
+-> 0.38 on ``seed``, 0.63 -> 0.30 on ``benchmark-3mass``): the error after a
+mid-run start is not mainly a decaying initial state but the observer's
+force-driven error, which no start-up fit removes.
 
 The sensor
 ----------
