@@ -66,8 +66,22 @@ def steady_filter_w(ss: KalmanDesign, zw, x0w, *, states: bool = True, method: s
 CHUNK = 2048
 
 
-def prior_correction_w(ss: KalmanDesign, nu_w, index: int | None = None):
+#: Relative size below which a mode's ``λ^(k+1)`` no longer enters ``O_k``
+#: (modal path of :func:`prior_correction_w`): the dropped terms change ``O_k``
+#: by at most this fraction of ``O_∞``.
+ACTIVE_TOL = 1e-14
+
+
+def prior_correction_w(ss: KalmanDesign, nu_w, index: int | None = None,
+                       modal: bool | None = None):
     """Correction of the steady-state filter for the prior excess ``ΔP0``.
+
+    Two exact implementations of the same formulas: ``modal`` (default when
+    the eigenvector basis of ``A`` is well conditioned, ``cond(V) <= 1e6``)
+    works in the eigenbasis of ``A``, where ``A^k`` is elementwise and the
+    time-varying part of ``O_k`` only involves the modes that have not yet
+    decayed (:func:`_correction_modal`); the other runs the batched matrix
+    algebra sample by sample in blocks (:func:`_correction_blocked`).
 
     Parameters
     ----------
@@ -85,10 +99,85 @@ def prior_correction_w(ss: KalmanDesign, nu_w, index: int | None = None):
         Add to the steady-state filtered variance of state ``index``.
     """
     n, t_len = ss.dim, nu_w.shape[1]
+    if not ss.wide_prior:
+        return np.zeros((n, t_len)), (None if index is None else np.zeros(t_len))
+    if modal is None:
+        modal = np.linalg.cond(np.linalg.eig(ss.A_w)[1]) <= 1e6
+    return (_correction_modal if modal else _correction_blocked)(ss, nu_w, index)
+
+
+def _correction_modal(ss: KalmanDesign, nu_w, index: int | None):
+    """The correction in the eigenbasis of ``A = V Λ V^-1``.
+
+    With ``ΔP0 = L L'`` (rank r) the offset is ``δ = L η``, ``η ~ N(0, I)``,
+    and with ``Z = V^-1 L``, ``W = V' H' S^-1 H V``, ``Ω_∞ = W / (1 - λ λ')``
+    (elementwise): ``L' O_k L = C - U_k' Ω_∞ U_k``, ``C = I + Z' Ω_∞ Z``,
+    ``U_k = diag(λ^(k+1)) Z``; ``L' b_k = Z' β_k`` with ``β_k`` the running
+    sum of ``Λ^j V' H' S^-1 ν_j``. Only the modes with ``|λ|^(k+1) >``
+    :data:`ACTIVE_TOL` enter ``U_k``, so past the fast modes' decay each
+    sample needs an s × s solve (s: modes still active, the slow pair of the
+    dummy corner for most of a record) by Woodbury's identity, not an r × r one.
+    """
+    n, t_len = ss.dim, nu_w.shape[1]
+    lam, vec = np.linalg.eig(ss.A_w)
+    order = np.argsort(-np.abs(lam))
+    lam, vec = lam[order], vec[:, order]
+    vinv = np.linalg.inv(vec)
+    ev, ev_vec = np.linalg.eigh(ss.dP0_w)
+    keep = ev > 1e-14 * ev.max()
+    l_mat = ev_vec[:, keep] * np.sqrt(ev[keep])  # ΔP0 = L L'
+    z = vinv @ l_mat  # (n, r)
+    sw = ss.S / np.outer(ss.w, ss.w)
+    hsh = ss.H_w.T @ linalg.solve(sw, ss.H_w, assume_a="pos")
+    omega = (vec.T @ hsh @ vec) / (1.0 - np.outer(lam, lam))
+    u_t = (vec.T @ ss.H_w.T @ np.linalg.inv(sw)) @ nu_w  # V' H' S^-1 ν, (n, T)
+    k = np.arange(t_len)
+    powers = np.empty((n, t_len), dtype=complex)  # λ^k by running products (cpow is slow)
+    powers[:, 0] = 1.0
+    with np.errstate(under="ignore"):
+        powers[:, 1:] = np.cumprod(np.broadcast_to(lam[:, None], (n, t_len - 1)), axis=1)
+    beta = np.cumsum(powers * u_t, axis=1)  # β_k
+    c_mat = np.eye(z.shape[1]) + z.T @ omega @ z
+    c_inv = np.linalg.inv(c_mat)
+    gamma = c_inv @ (z.T @ beta)  # C^-1 Z' β_k, (r, T)
+    ikh_v = (np.eye(n) - ss.K_w @ ss.H_w) @ vec
+    rho = None
+    if index is not None:  # ρ_k = Z' diag(λ^k) V' (I-KH)' T' e
+        q = ss.T[index] @ ikh_v
+        rho = z.T @ (powers * q[:, None])  # (r, T)
+        var = (rho * (c_inv @ rho)).sum(axis=0)
+    eta = gamma.copy()
+    # active modes: |λ|^(k+1) > ACTIVE_TOL; s_k is non-increasing in k
+    with np.errstate(divide="ignore"):
+        life = np.where(np.abs(lam) > 0,
+                        np.log(ACTIVE_TOL) / np.log(np.maximum(np.abs(lam), 1e-300)) - 1, 0)
+    active = (k[None, :] < life[:, None]).sum(axis=0)
+    for s_val in np.unique(active):
+        if s_val == 0:
+            continue
+        cols = np.flatnonzero(active == s_val)
+        us = z[:s_val].T  # U = Z_S' (r, s)
+        cu = c_inv @ us
+        gam_s = us.T @ cu  # U' C^-1 U
+        mu = powers[:s_val, cols] * lam[:s_val, None]  # λ^(k+1) (s, m)
+        kk = mu.T[:, :, None] * omega[:s_val, :s_val][None] * mu.T[:, None, :]  # (m, s, s)
+        sys_ = np.eye(s_val)[None] - gam_s[None] @ kk  # I - Γ K_k
+        t_vec = (us.T @ gamma[:, cols]).T  # U' γ_k, (m, s)
+        w_vec = np.linalg.solve(sys_, t_vec[..., None])[..., 0]
+        eta[:, cols] += cu @ np.einsum("kij,kj->ik", kk, w_vec)
+        if index is not None:
+            rc = (rho[:, cols].T @ cu)  # ρ C^-1 U, (m, s)
+            w2 = np.linalg.solve(sys_, rc[..., None])[..., 0]
+            var[cols] += np.einsum("ki,kij,kj->k", rc, kk, w2)
+    corr = (ikh_v @ (powers * (z @ eta))).real
+    return corr, (None if index is None else var.real)
+
+
+def _correction_blocked(ss: KalmanDesign, nu_w, index: int | None):
+    """The correction by batched matrix algebra, sample by sample in blocks."""
+    n, t_len = ss.dim, nu_w.shape[1]
     corr = np.zeros((n, t_len))
     var = None if index is None else np.zeros(t_len)
-    if not ss.wide_prior:
-        return corr, var
     sw = ss.S / np.outer(ss.w, ss.w)
     u = ss.H_w.T @ linalg.solve(sw, nu_w, assume_a="pos")  # H' S^-1 ν, (n, T)
     hsh = ss.H_w.T @ linalg.solve(sw, ss.H_w, assume_a="pos")

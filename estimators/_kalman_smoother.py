@@ -114,13 +114,25 @@ def smooth(ss: KalmanDesign, z, x0=None, *, index: int | None = None,
 
 
 def _correction_variance(ss: KalmanDesign, sigma, t_len: int, index: int, method: str):
-    """``e' T D_k Σ D_k' T' e`` at every sample: one noise-free pass per state."""
-    rows = np.empty((ss.dim, t_len))  # rows[l, k] = e' T D_k e_l
-    zero = np.zeros(ss.dim)
-    for col in range(ss.dim):
-        unit = np.zeros(ss.dim)
-        unit[col] = 1.0
-        xd, zd = _delta_response(ss, unit, t_len, method)
-        resp, _ = _smooth_ss_w(ss, zd, zero, method)
-        rows[col] = ss.T[index] @ (xd - resp)
+    """``c' D_k Σ D_k' c`` at every sample (``c' = e' T``), from two LTI passes.
+
+    ``D_k δ`` is the steady-state smoother's error on the noise-free record of
+    an initial offset ``δ``. Its filtered error is ``(I - K H) A^k δ`` and the
+    backward pass gives ``ε_k = M A^k δ + G ε_{k+1}`` (``M = (I - G F)(I - K
+    H)``) from ``ε_{T-1} = (I - K H) A^{T-1} δ``. With ``X = M + G X A`` (a
+    Stein equation) this sums to ``D_k = X A^k + G^{T-1-k} Y``, ``Y = (I - K
+    H - X) A^{T-1}``, so ``D_k' c = A'^k X' c + Y' G'^{T-1-k} c``.
+    """
+    n = ss.dim
+    ikh = np.eye(n) - ss.K_w @ ss.H_w
+    gw, aw = ss.G_w, ss.A_w
+    m_mat = (np.eye(n) - gw @ ss.F_w) @ ikh
+    # vec(X) - vec(G X A) = (I - A' ⊗ G) vec(X) = vec(M), column-major vec
+    x_mat = np.linalg.solve(np.eye(n * n) - np.kron(aw.T, gw),
+                            m_mat.reshape(-1, order="F")).reshape(n, n, order="F")
+    y_mat = (ikh - x_mat) @ np.linalg.matrix_power(aw, t_len - 1)
+    c = ss.T[index]
+    head = lti_simulate(aw.T, None, int(t_len), x_mat.T @ c, method=method)  # A'^k X' c
+    tail = lti_simulate(gw.T, None, int(t_len), c, method=method)[:, ::-1]  # G'^(T-1-k) c
+    rows = head + y_mat.T @ tail
     return (rows * mat_rows(sigma, rows)).sum(axis=0)

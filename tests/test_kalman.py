@@ -8,7 +8,8 @@ What is proven here:
 - the fast paths (steady state plus the closed-form correction for the wide
   prior of a record switched on in motion) equal filterpy's plain
   ``KalmanFilter`` predict/update loop and ``rts_smoother`` run from the same
-  prior ``N(0, P0)`` to 1e-8 (absolute, force in N and states in SI units)
+  prior ``N(0, P0)`` to 1e-8 (absolute, force in N and states in SI units;
+  variances relative where they exceed 1 N²)
   on every sample from the first (none skipped), with and without the
   sensor's anti-alias states (more in ``tests/test_kalman_start.py``);
 - the LTI building blocks (modal and Schur recursions, doubling DARE, Van Loan,
@@ -215,7 +216,9 @@ def test_log_likelihood_equals_filterpy():
 def _assert_close(fast, ref, what):
     for field in ("force", "states", "variance"):
         a, b = getattr(fast, field), getattr(ref, field)
-        err = np.abs(a - b).max()
+        # variances: relative to their size (the wide prior's reach 2.4e3 N²)
+        scale = np.maximum(1.0, np.abs(b)) if field == "variance" else 1.0
+        err = (np.abs(a - b) / scale).max()
         assert err <= TOL, f"{what}: {field} differs from filterpy by {err:.3g}"
 
 

@@ -9,7 +9,9 @@ What is proven here:
   the GPLFM, the stationary covariance of its own model;
 - the fast paths from that prior equal filterpy's ``KalmanFilter`` loop (and
   ``rts_smoother``) run from the same prior, on every sample, with the sensor
-  states (force and states to 1e-8, variances to 1e-8 N²);
+  states (force in N and states in SI units to 1e-8; variances to 1e-8
+  relative where they exceed 1 N², the wide prior's reach 2.4e3 N²), and the
+  filter's two implementations of the prior correction agree;
 - the closed-form likelihood under the wide prior equals filterpy's summed
   per-sample log-likelihood from that prior;
 - physics: on a record that starts in motion the wide prior removes the
@@ -94,7 +96,9 @@ def test_fast_path_equals_filterpy_with_sensor(name, preset, sensor):
     fast = cls().fit(model, DT, sensor=sensor).estimate(acc, rec.static_force)
     slow = cls(method="filterpy").fit(model, DT, sensor=sensor).estimate(acc, rec.static_force)
     for field in ("force", "states", "variance"):
-        err = np.abs(getattr(fast, field) - getattr(slow, field)).max()
+        a, b = getattr(fast, field), getattr(slow, field)
+        scale = np.maximum(1.0, np.abs(b)) if field == "variance" else 1.0
+        err = (np.abs(a - b) / scale).max()
         assert err <= TOL, f"{name} on {preset}: {field} differs by {err:.3g}"
     # the wide prior shows: the start is the least certain sample
     assert slow.variance[0] > slow.variance[N_COMPARE // 2]
@@ -153,3 +157,22 @@ def test_told_the_sensor_the_smoother_undoes_its_lag(sensor):
         out = est.estimate(rec.acc, rec.static_force)
         scores[told] = dynamic_nrmse(rec.force, out.force, DT, window=slice(2000, None))
     assert scores[True] < 0.7 * scores[False], scores
+
+
+@pytest.mark.parametrize("preset", ["seed", "en50318-2mass"])
+def test_modal_and_blocked_prior_corrections_agree(preset, sensor):
+    """The two implementations of the filter's prior correction (eigenbasis with
+    the decayed modes dropped, and plain batched algebra) give the same numbers."""
+    from estimators import _kalman_filter as kf
+
+    model = Pantograph.preset(preset)
+    est = AugmentedKalmanFilter().fit(model, DT, sensor=sensor)
+    ss, i = est.kalman_, est.augmented_.force_index
+    rec = synthetic_training(model, DT, seed=SCORE_SEED, sensor=sensor, duration=6.0)
+    zw, x0w = kf._scaled(ss, np.column_stack([rec.acc, np.zeros(rec.acc.shape[0])]), None)
+    _, nu = kf.steady_filter_w(ss, zw, x0w)
+    c1, v1 = kf.prior_correction_w(ss, nu, i, modal=True)
+    c2, v2 = kf.prior_correction_w(ss, nu, i, modal=False)
+    assert np.abs(ss.T[i] @ (c1 - c2)).max() < TOL
+    assert (np.abs(v1 - v2) / np.maximum(1.0, v2)).max() < TOL
+    assert np.abs(ss.T[i] @ c2).max() > 1.0  # the correction is not trivially zero
