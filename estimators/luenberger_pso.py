@@ -110,8 +110,9 @@ motion, decides how fast. Tried on the ``seed`` preset and rejected
 objective on 5 s segments each restarted from zero (dynamic RMSE: poles on
 the 0.05 Hz edge and a 20 N mean error; total RMSE: no change), the total
 RMSE over the record (worse: 0.20 against 0.16 overall), and the
-least-squares start of ``uio`` over the modes slower than 2 s (mixed: 0.13
--> 0.38 on ``seed``, 0.63 -> 0.30 on ``benchmark-3mass``): the error after a
+least-squares start of ``uio`` over the modes slower than 2 s (on seeds
+0-2, same window; mixed: 0.13 -> 0.38 on ``seed``, 0.63 -> 0.30 on
+``benchmark-3mass``): the error after a
 mid-run start is not mainly a decaying initial state but the observer's
 force-driven error, which no start-up fit removes.
 
