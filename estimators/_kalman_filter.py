@@ -23,8 +23,11 @@ squared, and for the AKF that pole is the dummy corner (time constant 5.3 s on
 56 147 with the default one (``seed``, 1 kHz) to come within 1e-6 of the
 steady state (measured), so the "start-up" would be most of any record and
 its gains 7-20 MB per fitted estimator. The correction above is the same
-filter, computed in blocks of samples with batched linear algebra
-(:data:`CHUNK`) until ``|A^k|`` has decayed below round-off or the record ends.
+filter, vectorised over the record: in the eigenbasis of ``A`` with Woodbury's
+identity on the modes not yet decayed (:func:`_correction_modal`, 5-15 µs a
+sample measured on 20 s records), or by batched matrix algebra in blocks of
+:data:`CHUNK` samples (:func:`_correction_blocked`, the fallback for an
+ill-conditioned eigenbasis; the two agree to 1e-9 N, tested).
 
 :func:`log_likelihood` is the exact innovation log-likelihood under the prior
 ``N(x0, P0)``, in the same closed form with all samples.
