@@ -64,23 +64,32 @@ Defaults
 ``force_rw_std = 50 N/sqrt(s)`` and ``dummy_std = 200 N / k_N`` (the
 deflection of the head suspension, stiffness ``k_N``, under 200 N): chosen on
 the tuning records ``synthetic_training(model, 1e-3, seed=0, 1, 2)`` of the
-three presets (never the scoring seeds). There the mean dynamic NRMSE is 0.040
-at the defaults and stays within 0.036-0.054 over ``force_rw_std`` 20-100
-N/sqrt(s) and dummy forces 100-400 N: the choice is not critical. A
-200 N equivalent is several times the force's standard deviation
-(25-40 N in EN 50367 terms), so the dummy only pins the drift the
-accelerations cannot see. Expressing the default through ``k_N`` keeps it
-meaningful across presets whose head springs differ by a factor 44
-(160 N/m in ``seed`` to 7000 N/m in ``benchmark-3mass``).
+three presets (never the scoring seeds). Re-measured 2026-12-15 on those
+records as they now are (switched on in motion after a 5 s warm-up, scored
+after 2 s, unfiltered), with the wide prior, over ``force_rw_std`` 20, 50,
+100 N/sqrt(s) and dummy forces 50-400 N: mean dynamic NRMSE 0.047 at the
+defaults without a sensor (grid 0.046-0.084) and 0.109 told the default
+sensor (grid 0.103-0.147); the defaults are within 6 % of the grid's best in
+both, so they are kept. ``akf-rts`` on the same grid: 0.030 at the defaults,
+0.023 at its best (20 N/sqrt(s), 50 N), with or without the sensor. The
+mean error after the 2 s run-in stays below 1 N RMS at the defaults (0.71 N
+told the sensor, 0.75 N not). A 200 N equivalent is several times the
+force's standard deviation (25-40 N in EN 50367 terms), so the dummy only
+pins the drift the accelerations cannot see. Expressing the default through
+``k_N`` keeps it meaningful across presets whose head springs differ by a
+factor 44 (160 N/m in ``seed`` to 7000 N/m in ``benchmark-3mass``).
 
 Measured on the EN 50318 replay (``benchmarks/scenarios.py``, 250 / 300
 km/h, ``seed`` pantograph, default sensor): dynamic NRMSE 0.080 / 0.097 told
 the sensor, 0.100 / 0.121 not told; switched on 2 s before the report
 window the same within 0.002, mean errors within 1 N of the at-rest start's.
 What bounds it is causality: the anti-alias filter delays the measured
-accelerations by ``sensor.delay_s`` (1.66 ms at 1 kHz); a causal estimate
-of the force at ``t`` sees the head's response to it only through that lag
-(see the report of the "Honest scenarios" issue for the measurement).
+accelerations by ``sensor.delay_s`` (1.66 ms at 1 kHz), and a causal
+estimate of the force at ``t`` has seen the head's response to it only
+through that lag. Measured on the same records: the estimate advanced by
+``delay_s`` scores 0.028 / 0.030, and the filter on accelerations sampled
+without an anti-alias filter (same noise) 0.022 / 0.021; the smoother
+(``akf-rts``), which sees the samples after ``t``, 0.004 / 0.002.
 
 Assumptions
 -----------
