@@ -188,6 +188,15 @@ def test_limit_without_model_error_names_the_band():
                and "sensor dominates" in r["limit"] for r in recs)
 
 
+def test_limit_names_the_sensor_when_the_cases_move_the_error():
+    cases = [("default", True), ("noise=0.5", True)]
+    scores = robustness_scores(base=dict.fromkeys(LABELS, 0.1), levels=(0.0,), cases=cases)
+    scores.loc[scores["sensor_case"] == "noise=0.5", "nrmse_dyn"] *= 3
+    for r in findings.recommend(scores):
+        assert "score alike" in r["limit"] and "the sensor dominates" in r["limit"]
+        assert "(default) to" in r["limit"] and "(noise=0.5)" in r["limit"]
+
+
 def _sensor_meta(cases):
     """A sensors-study meta whose resolved config lists each case's real and declared sensor."""
     m = meta("sensors")

@@ -12,6 +12,8 @@ one sentence what limits them, from evidence in the scores:
   (``head_mass_err_pct``);
 * **the exact-model scores** (uncertainty 0): if they are far below, model
   error accounts for the rest; if not, the measurement chain or the start;
+* **the sensor cases** (sensors study): if the same estimator's error moves
+  with the sensor, the sensor dominates;
 * **where the error sits** (per-band NRMSE) and the convergence time after
   switch-on, to tell the sensor (10-20 Hz) from the start (below 2 Hz);
 * **the spread across estimators**: when they all score alike, the limit is
@@ -35,6 +37,8 @@ ALIKE_RTOL = 0.2
 FLOOR_FACTOR = 1.5
 #: Model error dominates when the exact-model p95 is below this fraction of the headline p95.
 MODEL_SHARE = 0.5
+#: The sensor dominates when the sensor cases move the best p95 by at least this factor.
+SENSOR_SPREAD = 1.5
 #: A convergence time (s) above this after switch-on counts as a slow start.
 SLOW_START_S = 0.5
 #: Dynamic-NRMSE targets the sensors study names the cheapest sufficient sensor for.
@@ -74,9 +78,29 @@ def _exact_model_p95(scores, case, speed, label) -> float | None:
     return worst95(random_draws(exact)[HEADLINE], "up") if len(exact) else None
 
 
-def _other_cause(best_rows, label, e0) -> str:
-    """Why an estimator is not limited by model error: band, start, sensor."""
+def _sensor_spread(scores, case, speed, label) -> str | None:
+    """The sensor as the limit, when the study varied it and that moved the error."""
+    rows = scores[(scores["speed_kmh"] == speed) & (scores["label"] == label)
+                  & (scores["uncertainty_pct"] == case["uncertainty_pct"])]
+    if case["sensor_told"] is not None:
+        rows = rows[rows["sensor_told"] == case["sensor_told"]]
+    p95 = {c: worst95(random_draws(g)[HEADLINE], "up")
+           for c, g in rows.groupby("sensor_case", sort=True)}
+    p95 = {c: v for c, v in p95.items() if np.isfinite(v)}
+    if len(p95) < 2:
+        return None
+    lo, hi = min(p95, key=p95.get), max(p95, key=p95.get)
+    if p95[hi] < SENSOR_SPREAD * p95[lo]:
+        return None
+    return (f"the sensor dominates: across the sensor cases the p95 error of {label} runs "
+            f"from {p95[lo]:.3f} ({lo}) to {p95[hi]:.3f} ({hi})")
+
+
+def _other_cause(best_rows, label, e0, sensor=None) -> str:
+    """Why an estimator is not limited by model error: sensor cases, band, start."""
     lead = "" if e0 is None else f"it scores {e0:.3f} even with the exact model, so "
+    if sensor is not None:
+        return lead + sensor
     band = _worst_band(best_rows)
     conv = float(np.nanmedian(best_rows["convergence_s"])) \
         if best_rows["convergence_s"].notna().any() else float("nan")
@@ -111,7 +135,8 @@ def _cause(scores, rows, case, speed, best) -> str:
         return (f"model error dominates: with the exact model {best['label']} scores {e0:.3f} "
                 f"against {e95:.3f} at {case['uncertainty_pct']:g} % uncertainty "
                 f"(head-mass floor {floor:.3f})")
-    return _other_cause(best_rows, best["label"], e0)
+    return _other_cause(best_rows, best["label"], e0,
+                        _sensor_spread(scores, case, speed, best["label"]))
 
 
 def _limit_sentence(scores, rows, case, speed, ranks) -> str:
