@@ -63,7 +63,7 @@ def run() -> list[dict]:
         for name, cls in (("akf", AugmentedKalmanFilter), ("akf-rts", AugmentedKalmanSmoother)):
             fast = cls().fit(model, DT, sensor=sensor)
             slow = cls(method="filterpy").fit(model, DT, sensor=sensor)
-            t_fast, out_fast = _best(lambda est=fast: est.estimate(rec.acc, rec.static_force))
+            t_fast, out_fast = _best(lambda est=fast, r=rec: est.estimate(r.acc, r.static_force))
             t0 = time.perf_counter()
             out_slow = slow.estimate(rec.acc, rec.static_force)
             t_slow = time.perf_counter() - t0
@@ -82,7 +82,7 @@ def run() -> list[dict]:
         row(f"gplfm{label}", "fit time (ML)", t_fit, "s",
             f"{gp.n_evaluations_} likelihood evaluations on a 20 s training record; "
             f"l = {gp.length_scale_:.4g} s, sigma_f = {gp.force_std_:.4g} N")
-        t_gp, _ = _best(lambda est=gp: est.estimate(rec.acc, rec.static_force))
+        t_gp, _ = _best(lambda est=gp, r=rec: est.estimate(r.acc, r.static_force))
         row(f"gplfm{label} fast", "throughput", n / t_gp, "samples/s",
             f"RTS smoother from the wide prior; {where}")
     return rows

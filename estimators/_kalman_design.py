@@ -29,6 +29,7 @@ from scipy import linalg
 
 from ._kalman_riccati import DETECTABILITY_TOL, _dare, _dare_residual, _sym, pbh_measures
 
+
 def van_loan(a, g, qc, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact discretisation of ``x' = a x + g w``, ``E[w(t) w(s)'] = qc δ(t - s)``.
 

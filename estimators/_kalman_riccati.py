@@ -19,7 +19,6 @@ import warnings
 import numpy as np
 from scipy import linalg
 
-
 #: PBH measure below which a mode counts as unobservable (round-off level is
 #: ~1e-16; the weakest observable mode of the presets measures ~1e-7).
 DETECTABILITY_TOL = 1e-11

@@ -27,8 +27,8 @@ from scipy import integrate, linalg
 from estimators import _kalman
 from estimators.akf import AugmentedKalmanFilter, random_walk_model
 from estimators.akf_rts import AugmentedKalmanSmoother
-from estimators.scoring import dynamic_nrmse as _scored_nrmse
 from estimators.gplfm import TRAINING_SEED, GaussianProcessLatentForce, latent_force_model
+from estimators.scoring import dynamic_nrmse as _scored_nrmse
 from estimators.training import synthetic_training
 from plant import Pantograph
 
