@@ -176,3 +176,22 @@ def test_modal_and_blocked_prior_corrections_agree(preset, sensor):
     assert np.abs(ss.T[i] @ (c1 - c2)).max() < TOL
     assert (np.abs(v1 - v2) / np.maximum(1.0, v2)).max() < TOL
     assert np.abs(ss.T[i] @ c2).max() > 1.0  # the correction is not trivially zero
+
+
+def test_steady_state_prior_keeps_the_previous_fast_path():
+    """With ``prior=None`` (``P0 = P_inf``, the previous design) there is no
+    correction, and filter and smoother are filterpy's from ``P_inf``."""
+    model = Pantograph.preset("benchmark-3mass")
+    est = AugmentedKalmanSmoother().fit(model, DT)
+    ss, i = est.kalman_, est.augmented_.force_index
+    narrow = _kalman.SteadyStateKalman.design(ss.F, ss.H, ss.Q, ss.R)
+    assert not narrow.wide_prior and np.array_equal(narrow.P0, narrow.P_prior)
+    rec = synthetic_training(model, DT, seed=SCORE_SEED, duration=2.0)
+    z = np.column_stack([rec.acc, np.zeros(rec.acc.shape[0])])
+    x_f, v_f = narrow.filter(z, index=i)
+    x_s, v_s = narrow.smooth(z, index=i)
+    x_post, p_post, x_ref, p_ref = narrow.reference(z)
+    assert np.abs(x_f - x_post).max() < TOL and np.abs(x_s - x_ref).max() < TOL
+    assert np.abs(v_f - p_post[:, i, i]).max() < TOL
+    assert np.abs(v_s - p_ref[:, i, i]).max() < TOL
+    assert np.all(v_f == narrow.P_post[i, i])  # constant: the steady state from sample 0
