@@ -342,6 +342,13 @@ def test_sensors_study_shows_the_sensor_section_second(tmp_path):
     assert rows == ["aa=off", "declared≠real", "default", "rate=2000Hz"]
 
 
+def test_page_without_example_records_says_why(tmp_path):
+    store = FakeStore(meta(), robustness_scores(levels=(10.0,), draws=3))
+    html = report.export(tmp_path, store)["index"].read_text("utf-8")
+    assert html.count("which this study did not run") == 2  # one per speed
+    assert "No figure: gain over frequency needs the example records" in html
+
+
 def test_page_with_every_task_failed(tmp_path):
     empty = robustness_scores().iloc[0:0]
     fails = pd.DataFrame([{"task_key": "k", "speed_kmh": 250.0, "uncertainty_pct": 0.0,
