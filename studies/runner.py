@@ -215,7 +215,7 @@ def _fit_key(cls, dt: float, sensor) -> tuple:
     estimators that use it or train through it."""
     tags = cls.all_tags()
     uses = tags.get("uses_sensor") or tags.get("needs_training")
-    return (round(dt, 12), sensor if uses else None)
+    return (round(dt, 12), sensor is not None, sensor if uses else None)
 
 
 def fit_specs(cfg, classes) -> tuple[list[FitSpec], dict]:
