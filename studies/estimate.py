@@ -19,16 +19,21 @@ Every input is validated before the output folder is created, so bad input
 
 Chunking. Estimators keep no state between ``estimate`` calls and converge
 from an unknown start, so a long record is cut into chunks of ``chunk_s``
-seconds, each run with ``overlap_s`` seconds of the preceding record as a
-warm-up that is discarded (offline estimators, the smoothers, also get
-``overlap_s`` seconds after the chunk, since their backward pass starts from
-an unknown end in the same way). Memory is bounded by
-``(chunk_s + 2 overlap_s) / dt`` samples times the estimator's states times 8
-bytes instead of the whole record's. With the default 30 s overlap the
-chunked force equals the one-shot force to about 0.02 N on the built-in
-estimators (their slowest modes are the 0.05 Hz drift corners, which forget
-a wrong start as ``exp(-2π 0.05 t)``); ``tests/test_estimate_chunks.py``
-checks it.
+seconds (default 120 s), each run with ``overlap_s`` seconds (default 30 s)
+of the preceding record as a warm-up that is discarded. Offline estimators
+(the smoothers ``akf-rts``, ``gplfm``) also need the future: their chunks get
+``offline_overlap_s`` seconds (default 60 s) on both sides, since the backward
+pass starts from an unknown end in the same way. Memory is bounded by one
+chunk: an estimator's ``estimate`` holds about 0.2-2.2 kB per sample (states,
+gains, covariances; the most, ``akf``, ~2.2 kB), so a 180 s chunk needs at
+most ~0.4 GB instead of ~8 GB for a whole hour (offline: 240 s, ~0.35 GB).
+Accuracy of the joins: the built-in online estimators' slowest modes are the
+0.05 Hz drift corners, which forget a wrong start as ``exp(-2π 0.05 t)``; with
+30 s of warm-up the chunked force equals the one-shot force to ~0.02 N. The
+smoothers forget more slowly (``gplfm``'s nearly unobservable slow wander:
+~1 N after 30 s, ~0.08 N after 60 s), hence their longer overlap.
+``tests/test_estimate_chunks.py`` checks 0.25 N (1 % of a typical σ) for every
+registered estimator.
 """
 
 from __future__ import annotations
@@ -47,8 +52,10 @@ from . import userfiles
 
 DEFAULT_OUT = "reports/estimate"
 #: Chunk length and warm-up overlap of :func:`estimate_chunked` (s).
-DEFAULT_CHUNK_S = 300.0
+DEFAULT_CHUNK_S = 120.0
 DEFAULT_OVERLAP_S = 30.0
+#: Warm-up and look-ahead of offline estimators' chunks (s), see the module docstring.
+DEFAULT_OFFLINE_OVERLAP_S = 60.0
 #: EN 50367 mean-force target for AC lines, Fm = a v² + b (v in km/h, N).
 EN50367_AC = (0.00097, 70.0)
 #: Relative disagreement allowed between the sensor's rate and the data's.
@@ -77,6 +84,7 @@ class Job:
     out: Path
     chunk_s: float = DEFAULT_CHUNK_S
     overlap_s: float = DEFAULT_OVERLAP_S
+    offline_overlap_s: float = DEFAULT_OFFLINE_OVERLAP_S
     notes: list = field(default_factory=list)
 
     @property
@@ -180,9 +188,9 @@ def _positive(name: str, value: float) -> float:
 def prepare(args) -> Job:
     """Validate every input of ``args`` (the parsed command line); writes nothing."""
     chunk_s = _positive("--chunk", args.chunk)
-    overlap = args.overlap
-    if not (np.isfinite(overlap) and overlap >= 0):
-        raise InputError(f"--overlap must be a number >= 0, got {overlap!r}")
+    for flag, value in (("--overlap", args.overlap), ("--offline-overlap", args.offline_overlap)):
+        if not (np.isfinite(value) and value >= 0):
+            raise InputError(f"{flag} must be a number >= 0, got {value!r}")
     names = estimator_names(args.estimators)
     rec = userfiles.read_recording(args.acc_file, userfiles.parse_columns(args.columns),
                                    rate_hz=args.rate, g=args.g, fill=args.fill,
@@ -197,7 +205,8 @@ def prepare(args) -> Job:
     job = Job(recording=rec, pantograph=pan, pantograph_source=str(args.pantograph),
               sensor=sensor, sensor_source=sensor_source, prior_force=force,
               prior_source=source, names=names, window=window, window_s=window_s,
-              out=_out_dir(args.out), chunk_s=chunk_s, overlap_s=float(overlap))
+              out=_out_dir(args.out), chunk_s=chunk_s, overlap_s=float(args.overlap),
+              offline_overlap_s=float(args.offline_overlap))
     job.notes.extend(_offset_notes(rec))
     return job
 
@@ -281,7 +290,7 @@ def run_estimator(name: str, job: Job) -> EstimatorRun:
     est.fit(job.pantograph, job.dt, sensor=job.sensor)
     fit_s = time.perf_counter() - t0
     tags = cls.all_tags()
-    overlap = int(round(job.overlap_s / job.dt))
+    overlap = int(round((job.overlap_s if tags["online"] else job.offline_overlap_s) / job.dt))
     t0 = time.perf_counter()
     force, variance = estimate_chunked(est, job.recording.acc, job.prior_force,
                                        chunk=max(2, int(round(job.chunk_s / job.dt))),
@@ -440,6 +449,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help=f"chunk length for long records (default {DEFAULT_CHUNK_S:g} s)")
     p.add_argument("--overlap", type=_float, default=DEFAULT_OVERLAP_S, metavar="S",
                    help=f"discarded warm-up before each chunk (default {DEFAULT_OVERLAP_S:g} s)")
+    p.add_argument("--offline-overlap", type=_float, default=DEFAULT_OFFLINE_OVERLAP_S,
+                   metavar="S", help="warm-up and look-ahead of offline estimators' chunks "
+                   f"(default {DEFAULT_OFFLINE_OVERLAP_S:g} s)")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                    help=f"output folder (default {DEFAULT_OUT}/)")
     p.set_defaults(func=run)
@@ -611,7 +623,8 @@ def _inputs(job: Job) -> dict:
                    + f", noise {sensor.noise_rms} m/s², quantisation {sensor.quantisation}"),
         "prior": f"{job.prior_force:.2f} N ({job.prior_source})",
         "window": f"{job.window_s[0]:g} to {job.window_s[1]:g} s",
-        "chunks": f"{job.chunk_s:g} s with {job.overlap_s:g} s overlap",
+        "chunks": f"{job.chunk_s:g} s; warm-up {job.overlap_s:g} s (online), "
+                  f"{job.offline_overlap_s:g} s before and after (offline)",
     }
 
 
