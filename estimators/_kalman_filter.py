@@ -165,15 +165,30 @@ def _correction_modal(ss: KalmanDesign, nu_w, index: int | None):
         mu = powers[:s_val, cols] * lam[:s_val, None]  # λ^(k+1) (s, m)
         kk = mu.T[:, :, None] * omega[:s_val, :s_val][None] * mu.T[:, None, :]  # (m, s, s)
         sys_ = np.eye(s_val)[None] - gam_s[None] @ kk  # I - Γ K_k
-        t_vec = (us.T @ gamma[:, cols]).T  # U' γ_k, (m, s)
-        w_vec = np.linalg.solve(sys_, t_vec[..., None])[..., 0]
-        eta[:, cols] += cu @ np.einsum("kij,kj->ik", kk, w_vec)
+        rhs = [(us.T @ gamma[:, cols]).T]  # U' γ_k, (m, s)
         if index is not None:
-            rc = (rho[:, cols].T @ cu)  # ρ C^-1 U, (m, s)
-            w2 = np.linalg.solve(sys_, rc[..., None])[..., 0]
-            var[cols] += np.einsum("ki,kij,kj->k", rc, kk, w2)
+            rhs.append(rho[:, cols].T @ cu)  # ρ C^-1 U, (m, s)
+        sol = _small_solve(sys_, np.stack(rhs, axis=-1))  # (m, s, 1 or 2)
+        eta[:, cols] += cu @ np.einsum("kij,kj->ik", kk, sol[..., 0])
+        if index is not None:
+            var[cols] += np.einsum("ki,kij,kj->k", rhs[1], kk, sol[..., 1])
     corr = (ikh_v @ (powers * (z @ eta))).real
     return corr, (None if index is None else var.real)
+
+
+def _small_solve(a, b):
+    """Batched ``a[k] x[k] = b[k]``; Cramer's rule for 1 x 1 and 2 x 2 (the slow
+    pair of most records), where LAPACK's per-matrix overhead dominates."""
+    s_val = a.shape[-1]
+    if s_val == 1:
+        return b / a
+    if s_val == 2:
+        a00, a01, a10, a11 = a[:, 0, 0, None], a[:, 0, 1, None], a[:, 1, 0, None], a[:, 1, 1, None]
+        det = a00 * a11 - a01 * a10
+        x0 = (a11 * b[:, 0] - a01 * b[:, 1]) / det
+        x1 = (a00 * b[:, 1] - a10 * b[:, 0]) / det
+        return np.stack([x0, x1], axis=1)
+    return np.linalg.solve(a, b)
 
 
 def _correction_blocked(ss: KalmanDesign, nu_w, index: int | None):
