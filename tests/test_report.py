@@ -340,6 +340,7 @@ def test_sensors_study_shows_the_sensor_section_second(tmp_path):
     assert len(_check_pngs(html)) == 6  # sensor cases, speed, head mass, 2 records, transfer
     rows = re.findall(r'<th id="T_sensorcases_level0_row\d+"[^>]*>([^<]*)</th>', html)
     assert rows == ["aa=off", "declared≠real", "default", "rate=2000Hz"]
+    assert "background-color: #000000" not in html  # no not-told declared≠real: blank cell
 
 
 def test_page_without_example_records_says_why(tmp_path):

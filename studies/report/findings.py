@@ -78,13 +78,13 @@ def _exact_model_p95(scores, case, speed, label) -> float | None:
     return worst95(random_draws(exact)[HEADLINE], "up") if len(exact) else None
 
 
-def _sensor_spread(scores, case, speed, label) -> str | None:
+def _sensor_spread(scores, case, best_rows, label) -> str | None:
     """The sensor as the limit, when the study varied it and that moved the error."""
+    speed, told = best_rows["speed_kmh"].iloc[0], set(best_rows["sensor_told"])
     rows = scores[(scores["speed_kmh"] == speed) & (scores["label"] == label)
-                  & (scores["uncertainty_pct"] == case["uncertainty_pct"])]
-    if case["sensor_told"] is not None:
-        rows = rows[rows["sensor_told"] == case["sensor_told"]]
-    p95 = {c: worst95(random_draws(g)[HEADLINE], "up")
+                  & (scores["uncertainty_pct"] == case["uncertainty_pct"])
+                  & scores["sensor_told"].isin(told)]
+    p95 = {hardware(c): worst95(random_draws(g)[HEADLINE], "up")
            for c, g in rows.groupby("sensor_case", sort=True)}
     p95 = {c: v for c, v in p95.items() if np.isfinite(v)}
     if len(p95) < 2:
@@ -136,7 +136,7 @@ def _cause(scores, rows, case, speed, best) -> str:
                 f"against {e95:.3f} at {case['uncertainty_pct']:g} % uncertainty "
                 f"(head-mass floor {floor:.3f})")
     return _other_cause(best_rows, best["label"], e0,
-                        _sensor_spread(scores, case, speed, best["label"]))
+                        _sensor_spread(scores, case, best_rows, best["label"]))
 
 
 def _limit_sentence(scores, rows, case, speed, ranks) -> str:

@@ -17,8 +17,11 @@ import shlex
 from pathlib import Path
 
 import jinja2
+import numpy as np
 import pandas as pd
 from markupsafe import Markup
+from matplotlib import colormaps
+from matplotlib.colors import to_hex
 
 from . import figures, findings, tables
 
@@ -71,8 +74,36 @@ def html_table(frame: pd.DataFrame, uuid: str, precision: int = 3,
     elif not index_names:
         sty = sty.hide(axis="index", names=True)
     if gradient:
-        sty = sty.background_gradient(cmap="YlOrRd", axis=None, subset=gradient)
+        sty = sty.apply(heat, axis=None, subset=gradient)
     return Markup(sty.to_html())
+
+
+def heat(block: pd.DataFrame) -> pd.DataFrame:
+    """CSS shading cells from light (low) to dark red (high); missing cells stay blank.
+
+    Styler's own ``background_gradient`` paints NaN black, which reads as a value.
+
+    Parameters
+    ----------
+    block : DataFrame
+        Numeric cells, shaded together.
+
+    Returns
+    -------
+    DataFrame
+        One CSS string per cell.
+    """
+    values = block.to_numpy(dtype=float)
+    finite = np.isfinite(values)
+    lo = values[finite].min() if finite.any() else 0.0
+    span = (values[finite].max() - lo) if finite.any() else 0.0
+    scaled = np.where(finite, (values - lo) / span if span > 0 else 0.0, 0.0)
+    rgba = colormaps["YlOrRd"](scaled)
+    light = rgba[..., :3] @ np.array([0.2126, 0.7152, 0.0722]) > 0.45
+    css = [[f"background-color: {to_hex(rgba[i, j])}; color: {'#000' if light[i, j] else '#fff'}"
+            if finite[i, j] else "" for j in range(values.shape[1])]
+           for i in range(values.shape[0])]
+    return pd.DataFrame(css, index=block.index, columns=block.columns)
 
 
 def _json(value) -> str:
@@ -145,6 +176,7 @@ def _sensor_section(scores: pd.DataFrame, meta: dict) -> dict:
     pivot = table.pivot_table(index="hardware", columns=["label", "sensor_told"], values="p95")
     order = sorted(pivot.index, key=lambda c: (cost[c], c))
     pivot.index.name = "sensor case"
+    pivot.columns.names = ["estimator", "sensor"]
     return {"sentences": findings.sensor_requirements(scores, meta),
             "table": html_table(pivot.reindex(order), "sensorcases", gradient=list(pivot.columns)),
             "figure": figures.sensor_cases(table, order)}
