@@ -279,17 +279,17 @@ def test_export_writes_three_files_deterministically(tmp_path):
     shuffled = FakeStore(meta(), store.scores().sample(frac=1.0, random_state=1),
                          series=series()[::-1])
     b = report.export(tmp_path / "b", shuffled)
-    assert set(a) == {"scores", "summary", "index"}
+    assert set(a) == {"scores.csv", "summary.csv", "index.html"}
     for key in a:
         assert a[key].read_bytes() == b[key].read_bytes(), key
-    scores = pd.read_csv(a["scores"])
+    scores = pd.read_csv(a["scores.csv"])
     assert len(scores) == len(store.scores())
     assert list(scores.columns) == list(store.scores().columns)
     assert not list(tmp_path.glob("*/.*.tmp"))
 
 
 def test_page_sections_in_order_and_self_contained(tmp_path):
-    html = report.export(tmp_path, fake_store())["index"].read_text("utf-8")
+    html = report.export(tmp_path, fake_store())["index.html"].read_text("utf-8")
     ids = re.findall(r'<section id="([^"]+)"', html)
     assert ids == ["recommendation", "ranking", "speed", "uncertainty", "head-mass", "series",
                    "statistics", "transfer", "failures", "provenance"]
@@ -312,17 +312,17 @@ def test_hostile_label_is_escaped(tmp_path):
                                               "message": "<b>boom</b>"}]),
                       series=series(labels=labels))
     out = report.export(tmp_path, store)
-    html = out["index"].read_text("utf-8")
+    html = out["index.html"].read_text("utf-8")
     assert "<script" not in html.lower()
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html and "&lt;b&gt;boom" in html
     assert "<b>boom" not in html
-    assert evil in pd.read_csv(out["summary"])["signal"].tolist()
+    assert evil in pd.read_csv(out["summary.csv"])["signal"].tolist()
 
 
 def test_speeds_study_has_no_uncertainty_section(tmp_path):
     store = FakeStore(meta("speeds"), robustness_scores(levels=(0.0,), draws=1),
                       series=series())
-    html = report.export(tmp_path, store)["index"].read_text("utf-8")
+    html = report.export(tmp_path, store)["index.html"].read_text("utf-8")
     assert 'id="uncertainty"' not in html and 'id="sensors"' not in html
     assert "No figure: error against the head-mass error" in html
     assert "at 0 % parameter uncertainty" in html
@@ -332,7 +332,7 @@ def test_sensors_study_shows_the_sensor_section_second(tmp_path):
     cases = told_cases("default", "rate=2000Hz", "aa=off") + [("declared≠real", True)]
     store = FakeStore(_sensor_meta(cases), robustness_scores(levels=(5.0,), cases=cases, draws=3),
                       series=series())
-    html = report.export(tmp_path, store)["index"].read_text("utf-8")
+    html = report.export(tmp_path, store)["index.html"].read_text("utf-8")
     ids = re.findall(r'<section id="([^"]+)"', html)
     assert ids[:3] == ["recommendation", "sensors", "ranking"]
     assert "For a p95 dynamic NRMSE of 0.05 or less at every speed" in html
@@ -345,7 +345,7 @@ def test_sensors_study_shows_the_sensor_section_second(tmp_path):
 
 def test_page_without_example_records_says_why(tmp_path):
     store = FakeStore(meta(), robustness_scores(levels=(10.0,), draws=3))
-    html = report.export(tmp_path, store)["index"].read_text("utf-8")
+    html = report.export(tmp_path, store)["index.html"].read_text("utf-8")
     assert html.count("which this study did not run") == 2  # one per speed
     assert "No figure: gain over frequency needs the example records" in html
 
@@ -355,7 +355,7 @@ def test_page_with_every_task_failed(tmp_path):
     fails = pd.DataFrame([{"task_key": "k", "speed_kmh": 250.0, "uncertainty_pct": 0.0,
                            "draw": 0, "sensor_case": "default", "label": "akf",
                            "message": "diverged"}])
-    html = report.export(tmp_path, FakeStore(meta(), empty, fails))["index"].read_text("utf-8")
+    html = report.export(tmp_path, FakeStore(meta(), empty, fails))["index.html"].read_text("utf-8")
     assert "every task failed" in html and "diverged" in html
     assert "<img" not in html
 
@@ -381,7 +381,7 @@ def test_robustness_sized_page_is_small(tmp_path):
                       robustness_scores(speeds=speeds, levels=(0.0, 5.0, 10.0, 20.0), draws=30,
                                         labels=labels),
                       series=series(speeds=speeds, labels=labels, seconds=8.0))
-    size = report.export(tmp_path, store)["index"].stat().st_size
+    size = report.export(tmp_path, store)["index.html"].stat().st_size
     assert size < 5e6, size
 
 
@@ -427,6 +427,5 @@ def test_tiny_real_study_exports_its_report(tmp_path):
     assert "seed_entropy</dt><dd>5" in html
     _check_pngs(html)
     again = report.export(tmp_path / "again", Store(out / "study.sqlite"))
-    for name, path in (("scores.csv", again["scores"]), ("summary.csv", again["summary"]),
-                       ("index.html", again["index"])):
+    for name, path in again.items():
         assert (out / name).read_bytes() == path.read_bytes(), name

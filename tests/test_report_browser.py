@@ -53,7 +53,7 @@ def _run(chromium, tmp_path, *args) -> subprocess.CompletedProcess:
 def test_page_renders_and_every_figure_decodes(chromium, tmp_path):
     import matplotlib.image
 
-    index = report.export(tmp_path / "report", fake_store())["index"]
+    index = report.export(tmp_path / "report", fake_store())["index.html"]
     html = index.read_text("utf-8")
     n_images = html.count("<img ")
     assert n_images >= 5

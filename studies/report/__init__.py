@@ -53,14 +53,13 @@ def export(out_dir, store) -> dict[str, Path]:
     Returns
     -------
     dict of str to Path
-        ``{"scores": .../scores.csv, "summary": .../summary.csv,
-        "index": .../index.html}``.
+        File name -> path: ``scores.csv``, ``summary.csv``, ``index.html``.
     """
     out = Path(out_dir)
     scores = sorted_scores(store.scores())
     html = render(store).encode("utf-8")
     return {
-        "scores": _write(out / "scores.csv", _csv(scores)),
-        "summary": _write(out / "summary.csv", _csv(summary(scores))),
-        "index": _write(out / "index.html", html),
+        "scores.csv": _write(out / "scores.csv", _csv(scores)),
+        "summary.csv": _write(out / "summary.csv", _csv(summary(scores))),
+        "index.html": _write(out / "index.html", html),
     }

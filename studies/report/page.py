@@ -161,12 +161,12 @@ def estimator_table(meta: dict) -> Markup | None:
 
 
 def _case_text(case: dict, rows: pd.DataFrame) -> str:
-    told = {True: ", estimators told the sensor", False: ", estimators not told the sensor"}
-    told_values = set(rows["sensor_told"])
-    n_draws = len(tables.random_draws(rows)["draw"].unique())
+    told = set(rows["sensor_told"])
+    told_text = "" if len(told) != 1 else \
+        ", estimators told the sensor" if told.pop() else ", estimators not told the sensor"
+    n_draws = rows.loc[rows["draw"] >= 0, "draw"].nunique() or rows["draw"].nunique()
     return (f"at {case['uncertainty_pct']:g} % parameter uncertainty, sensor case "
-            f"{case['sensor_case']}{told[told_values.pop()] if len(told_values) == 1 else ''}; "
-            f"p95 over {n_draws} random draws")
+            f"{case['sensor_case']}{told_text}; p95 over {n_draws} random draws")
 
 
 def _sensor_section(scores: pd.DataFrame, meta: dict) -> dict:
