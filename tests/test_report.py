@@ -185,7 +185,21 @@ def test_limit_without_model_error_names_the_band():
     scores["band_10_20_nrmse"] = 0.9
     recs = findings.recommend(scores)
     assert all("even with the exact model" in r["limit"] and "10-20 Hz" in r["limit"]
-               and "sensor dominates" in r["limit"] for r in recs)
+               and "the sensor is the likely limit" in r["limit"] for r in recs)
+
+
+@pytest.mark.parametrize("conv, cause", [(5.0, "the start dominates: akf needs 5.00 s to settle "
+                                                 "after switch-on, more than the 2 s"),
+                                          (0.1, "drift dominates")])
+def test_error_below_every_band_is_the_start_or_drift(conv, cause):
+    scores = robustness_scores(base={"akf": 0.3, "uio": 0.6, "akf-rts": 0.5, "gplfm": 0.9},
+                               levels=(0.0, 1.0))
+    for band in findings._BANDS:
+        scores[band] = 0.05  # the bands hold at most (0.05 / 0.3)² ≈ 3 % of the error energy
+    scores["convergence_s"] = conv
+    for r in findings.recommend(scores, lead_s=2.0):
+        assert "akf (best online): it scores" in r["limit"]
+        assert cause in r["limit"] and "at least 9" in r["limit"] and "below 0.5 Hz" in r["limit"]
 
 
 def test_limit_names_the_sensor_when_the_cases_move_the_error():

@@ -14,8 +14,10 @@ one sentence what limits them, from evidence in the scores:
   error accounts for the rest; if not, the measurement chain or the start;
 * **the sensor cases** (sensors study): if the same estimator's error moves
   with the sensor, the sensor dominates;
-* **where the error sits** (per-band NRMSE) and the convergence time after
-  switch-on, to tell the sensor (10-20 Hz) from the start (below 2 Hz);
+* **where the error sits**: the per-band NRMSEs bound how much of the error
+  can lie in 0.5-20 Hz; the rest is below 0.5 Hz (drift, or the start when
+  the convergence time after switch-on exceeds the lead before the window);
+  a worst band of 10-20 Hz points at the sensor;
 * **the spread across estimators**: when they all score alike, the limit is
   common to all and the sentence says so.
 
@@ -39,6 +41,8 @@ FLOOR_FACTOR = 1.5
 MODEL_SHARE = 0.5
 #: The sensor dominates when the sensor cases move the best p95 by at least this factor.
 SENSOR_SPREAD = 1.5
+#: Below-0.5 Hz share of the error energy (lower bound) from which drift or the start dominates.
+LOW_SHARE = 0.5
 #: A convergence time (s) above this after switch-on counts as a slow start.
 SLOW_START_S = 0.5
 #: Dynamic-NRMSE targets the sensors study names the cheapest sufficient sensor for.
@@ -70,6 +74,22 @@ def _worst_band(rows: pd.DataFrame) -> tuple[str, float] | None:
     return _BANDS[band], med[band]
 
 
+def _low_share(rows: pd.DataFrame) -> float:
+    """Median lower bound of the share of the error energy below 0.5 Hz.
+
+    With w_b = (σ_b / σ_T)² the truth's share in band b (Σ w_b <= 1), the
+    band part of nrmse_dyn² is Σ_b (band NRMSE_b)² w_b <= max_b (band NRMSE_b)²;
+    the 20 Hz low-pass removed everything above the bands, so the rest of
+    nrmse_dyn² lies below 0.5 Hz.
+    """
+    bands = rows[[b for b in _BANDS if b in rows]].to_numpy(float)
+    total = rows[HEADLINE].to_numpy(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share = 1.0 - np.nanmax(bands, axis=1) ** 2 / total ** 2
+    share = share[np.isfinite(share)]
+    return float(np.clip(np.median(share), 0.0, 1.0)) if share.size else 0.0
+
+
 def _exact_model_p95(scores, case, speed, label) -> float | None:
     if case["uncertainty_pct"] == 0:
         return None
@@ -96,77 +116,101 @@ def _sensor_spread(scores, case, best_rows, label) -> str | None:
             f"from {p95[lo]:.3f} ({lo}) to {p95[hi]:.3f} ({hi})")
 
 
-def _other_cause(best_rows, label, e0, sensor=None) -> str:
-    """Why an estimator is not limited by model error: sensor cases, band, start."""
+def _median_of(rows, col) -> float:
+    vals = rows[col].to_numpy(float) if col in rows else np.array([])
+    vals = vals[np.isfinite(vals)]
+    return float(np.median(vals)) if vals.size else float("nan")
+
+
+def _start_or_drift(label, low_share, conv, lead_s) -> str:
+    where = (f"by its band errors at least {low_share:.0%} of its error lies below 0.5 Hz, "
+             f"outside every band (slow drift or the start transient)")
+    if np.isfinite(conv) and lead_s is not None and conv > lead_s:
+        return (f"the start dominates: {label} needs {conv:.2f} s to settle after switch-on, "
+                f"more than the {lead_s:g} s before the report window, and {where}")
+    if np.isfinite(conv) and conv > SLOW_START_S:
+        return f"the start dominates: {label} needs {conv:.2f} s to settle and {where}"
+    return f"drift dominates: {where}"
+
+
+def _other_cause(best_rows, label, e0, sensor=None, lead_s=None) -> str:
+    """Why an estimator is not limited by model error: sensor cases, start, band."""
     lead = "" if e0 is None else f"it scores {e0:.3f} even with the exact model, so "
     if sensor is not None:
         return lead + sensor
     band = _worst_band(best_rows)
-    conv = float(np.nanmedian(best_rows["convergence_s"])) \
-        if best_rows["convergence_s"].notna().any() else float("nan")
     if band is None:
         return f"{lead}the limit is outside the model (no band errors recorded)"
     name, value = band
+    conv = _median_of(best_rows, "convergence_s")
+    low_share = _low_share(best_rows)
+    if low_share >= LOW_SHARE:
+        return lead + _start_or_drift(label, low_share, conv, lead_s)
     if name == "10-20 Hz":
-        return (f"{lead}the sensor dominates: the error of {label} sits mostly in the 10-20 Hz "
-                f"band (NRMSE {value:.3f}), where the anti-alias filter and noise act")
-    if name == "0.5-2 Hz" and conv > SLOW_START_S:
-        return (f"{lead}the start dominates: {label} needs {conv:.2f} s to settle after "
-                f"switch-on and its error sits mostly below 2 Hz (band NRMSE {value:.3f})")
-    return (f"{lead}the measurement chain dominates: the error of {label} sits mostly in "
-            f"the {name} band (NRMSE {value:.3f})")
+        return (f"{lead}the sensor is the likely limit: the relative error of {label} is "
+                f"largest in the 10-20 Hz band (band NRMSE {value:.3f}), where the anti-alias "
+                f"filter and noise act")
+    return (f"{lead}no single cause stands out: the relative error of {label} is largest in "
+            f"the {name} band (band NRMSE {value:.3f})")
 
 
-def _cause(scores, rows, case, speed, best) -> str:
-    """The dominant limit of the best estimator at one speed, with its numbers."""
-    best_rows = rows[(rows["speed_kmh"] == speed) & (rows["label"] == best["label"])]
-    e95, floor = best["p95"], _floor95(best_rows)
-    e0 = _exact_model_p95(scores, case, speed, best["label"])
+def _cause(scores, rows, case, speed, pick, lead_s) -> str:
+    """The dominant limit of one estimator at one speed, with its numbers."""
+    best_rows = rows[(rows["speed_kmh"] == speed) & (rows["label"] == pick["label"])]
+    e95, floor = pick["p95"], _floor95(best_rows)
+    e0 = _exact_model_p95(scores, case, speed, pick["label"])
     if floor > 0 and e95 < floor:
-        return (f"model error dominates: the p95 error of {best['label']} ({e95:.3f}) is even "
-                f"below the head-mass floor (p95 of |δm/m| over the draws, {floor:.3f}), which "
-                f"binds only the force above the head-suspension resonance; part of this force "
-                f"lies below it")
+        return (f"model error dominates: its p95 error ({e95:.3f}) is even below the head-mass "
+                f"floor (p95 of |δm/m| over the draws, {floor:.3f}), which binds only the "
+                f"force above the head-suspension resonance; part of this force lies below it")
     if floor > 0 and e95 <= FLOOR_FACTOR * floor:
         return (f"model error dominates: the head-mass floor (p95 of |δm/m| over the draws, "
-                f"{floor:.3f}) is {floor / e95:.0%} of the p95 error of {best['label']} "
-                f"({e95:.3f}), and above the head-suspension resonance no estimator goes below it")
+                f"{floor:.3f}) is {floor / e95:.0%} of its p95 error ({e95:.3f}), and above "
+                f"the head-suspension resonance no estimator goes below it")
     if e0 is not None and e0 <= MODEL_SHARE * e95:
-        return (f"model error dominates: with the exact model {best['label']} scores {e0:.3f} "
-                f"against {e95:.3f} at {case['uncertainty_pct']:g} % uncertainty "
+        return (f"model error dominates: with the exact model it scores {e0:.3f} against "
+                f"{e95:.3f} at {case['uncertainty_pct']:g} % uncertainty "
                 f"(head-mass floor {floor:.3f})")
-    return _other_cause(best_rows, best["label"], e0,
-                        _sensor_spread(scores, case, best_rows, best["label"]))
+    return _other_cause(best_rows, pick["label"], e0,
+                        _sensor_spread(scores, case, best_rows, pick["label"]), lead_s)
 
 
-def _limit_sentence(scores, rows, case, speed, ranks) -> str:
+def _limit_sentence(scores, rows, case, speed, ranks, lead_s) -> str:
     p95 = ranks["p95"].dropna()
-    best = {"label": ranks.iloc[0]["label"], "p95": float(ranks.iloc[0]["p95"])}
-    cause = _cause(scores, rows, case, speed, best)
     lo, hi = float(p95.min()), float(p95.max())
+    picks = [(kind, p) for kind, p in (("offline", _pick(ranks, False)),
+                                       ("online", _pick(ranks, True))) if p is not None]
+    picks.sort(key=lambda kp: kp[1]["p95"])
     if len(p95) > 1 and hi - lo <= ALIKE_RTOL * lo:
-        return (f"All {len(p95)} estimators score alike here (p95 {lo:.3f}-{hi:.3f}), "
-                f"so what limits them is common to all: {cause}.")
+        best = picks[0][1]
+        return (f"All {len(p95)} estimators score alike here (p95 {lo:.3f}-{hi:.3f}), so what "
+                f"limits them is common to all; for {best['label']}, "
+                f"{_cause(scores, rows, case, speed, best, lead_s)}.")
+    causes = " ".join(f"{p['label']} (best {kind}): {_cause(scores, rows, case, speed, p, lead_s)}."
+                      for kind, p in picks)
     if len(p95) > 1:
-        return (f"The estimators differ (p95 {lo:.3f}-{hi:.3f}), so the method matters; "
-                f"for the best one, {cause}.")
-    return f"For {best['label']}, {cause}."
+        return f"The estimators differ (p95 {lo:.3f}-{hi:.3f}), so the method matters. {causes}"
+    return causes
 
 
-def recommend(scores: pd.DataFrame) -> list[dict]:
+def recommend(scores: pd.DataFrame, lead_s: float | None = None) -> list[dict]:
     """Per speed, the best online and offline estimator and what limits them.
 
     Parameters
     ----------
     scores : DataFrame
         ``store.scores()``.
+    lead_s : float, optional
+        Seconds between switch-on and the report window (mid-run start), to
+        tell a slow start from a slow drift.
 
     Returns
     -------
     list of dict
         One per speed (ascending): ``speed_kmh``, ``online`` and ``offline``
         (each ``{label, p95, median}`` or None when the study has no such
-        estimator) and ``limit`` (one plain-text sentence).
+        estimator) and ``limit`` (plain text: the spread across estimators,
+        then what limits the best online and offline estimator).
     """
     case = headline_case(scores)
     rows = select(scores, **case)
@@ -178,7 +222,7 @@ def recommend(scores: pd.DataFrame) -> list[dict]:
             continue
         out.append({"speed_kmh": float(speed), "online": _pick(at, True),
                     "offline": _pick(at, False),
-                    "limit": _limit_sentence(scores, rows, case, speed, at)})
+                    "limit": _limit_sentence(scores, rows, case, speed, at, lead_s)})
     return out
 
 

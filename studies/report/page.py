@@ -194,6 +194,12 @@ def _speed_sections(summ, series, case) -> list[dict]:
     return out
 
 
+def _lead_s(meta: dict) -> float | None:
+    config = meta.get("config") or {}
+    lead = config.get("start_lead_s")
+    return float(lead) if config.get("start") == "mid-run" and lead is not None else None
+
+
 def _scored(scores, summ, series, meta) -> dict:
     case = tables.headline_case(scores)
     rows = tables.select(scores, **case)
@@ -205,7 +211,7 @@ def _scored(scores, summ, series, meta) -> dict:
     return {
         "unranked": [e["label"] for e in meta.get("estimators", []) if e["label"] not in ranked],
         "case_text": _case_text(case, rows),
-        "recommendations": findings.recommend(scores),
+        "recommendations": findings.recommend(scores, _lead_s(meta)),
         "pivot": html_table(pivot, "headline", gradient=list(pivot.columns)),
         "ranking": html_table(tables.ranking(rows), "ranking"),
         "fig_speed": figures.error_vs_speed(rows),
