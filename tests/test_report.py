@@ -177,19 +177,19 @@ def test_all_alike_sentence_names_the_model_error():
     recs = findings.recommend(robustness_scores(base=base))
     for r in recs:
         assert "All 4 estimators score alike" in r["limit"]
-        assert "head-mass floor" in r["limit"] and "model error dominates" in r["limit"]
+        assert "model error dominates: the head-mass floor 0.0" in r["limit"]
 
 
 def test_limit_without_model_error_names_the_band():
     scores = robustness_scores(base=dict.fromkeys(LABELS, 0.3), levels=(0.0, 1.0))
     scores["band_10_20_nrmse"] = 0.9
     recs = findings.recommend(scores)
-    assert all("even with the exact model" in r["limit"] and "10-20 Hz" in r["limit"]
+    assert all("with the exact model" in r["limit"] and "10-20 Hz" in r["limit"]
                and "the sensor is the likely limit" in r["limit"] for r in recs)
 
 
-@pytest.mark.parametrize("conv, cause", [(5.0, "the start dominates: akf needs 5.00 s to settle "
-                                                 "after switch-on, more than the 2 s"),
+@pytest.mark.parametrize("conv, cause", [(5.0, "the start dominates: it settles 5.00 s after "
+                                                 "switch-on, later than the window's 2 s lead"),
                                           (0.1, "drift dominates")])
 def test_error_below_every_band_is_the_start_or_drift(conv, cause):
     scores = robustness_scores(base={"akf": 0.3, "uio": 0.6, "akf-rts": 0.5, "gplfm": 0.9},
@@ -198,8 +198,8 @@ def test_error_below_every_band_is_the_start_or_drift(conv, cause):
         scores[band] = 0.05  # the bands hold at most (0.05 / 0.3)² ≈ 3 % of the error energy
     scores["convergence_s"] = conv
     for r in findings.recommend(scores, lead_s=2.0):
-        assert "akf (best online): it scores" in r["limit"]
-        assert cause in r["limit"] and "at least 9" in r["limit"] and "below 0.5 Hz" in r["limit"]
+        assert "akf: not the model (0." in r["limit"] and cause in r["limit"]
+        assert "≥ 9" in r["limit"] and "below 0.5 Hz" in r["limit"]
 
 
 def test_limit_names_the_sensor_when_the_cases_move_the_error():
@@ -208,7 +208,8 @@ def test_limit_names_the_sensor_when_the_cases_move_the_error():
     scores.loc[scores["sensor_case"] == "noise=0.5", "nrmse_dyn"] *= 3
     for r in findings.recommend(scores):
         assert "score alike" in r["limit"] and "the sensor dominates" in r["limit"]
-        assert "(default) to" in r["limit"] and "(noise=0.5)" in r["limit"]
+        assert "its p95 runs from 0.1" in r["limit"] and "(default) to" in r["limit"]
+        assert "(noise=0.5)" in r["limit"]
 
 
 def _sensor_meta(cases):

@@ -112,8 +112,8 @@ def _sensor_spread(scores, case, best_rows, label) -> str | None:
     lo, hi = min(p95, key=p95.get), max(p95, key=p95.get)
     if p95[hi] < SENSOR_SPREAD * p95[lo]:
         return None
-    return (f"the sensor dominates: across the sensor cases the p95 error of {label} runs "
-            f"from {p95[lo]:.3f} ({lo}) to {p95[hi]:.3f} ({hi})")
+    return (f"the sensor dominates: over the sensor cases its p95 runs from {p95[lo]:.3f} "
+            f"({lo}) to {p95[hi]:.3f} ({hi})")
 
 
 def _median_of(rows, col) -> float:
@@ -122,36 +122,33 @@ def _median_of(rows, col) -> float:
     return float(np.median(vals)) if vals.size else float("nan")
 
 
-def _start_or_drift(label, low_share, conv, lead_s) -> str:
-    where = (f"by its band errors at least {low_share:.0%} of its error lies below 0.5 Hz, "
-             f"outside every band (slow drift or the start transient)")
+def _start_or_drift(low_share, conv, lead_s) -> str:
+    where = f"≥ {low_share:.0%} of its error lies below 0.5 Hz (from its band errors)"
     if np.isfinite(conv) and lead_s is not None and conv > lead_s:
-        return (f"the start dominates: {label} needs {conv:.2f} s to settle after switch-on, "
-                f"more than the {lead_s:g} s before the report window, and {where}")
+        return (f"the start dominates: it settles {conv:.2f} s after switch-on, later than "
+                f"the window's {lead_s:g} s lead, and {where}")
     if np.isfinite(conv) and conv > SLOW_START_S:
-        return f"the start dominates: {label} needs {conv:.2f} s to settle and {where}"
+        return f"the start dominates: it settles {conv:.2f} s after switch-on and {where}"
     return f"drift dominates: {where}"
 
 
-def _other_cause(best_rows, label, e0, sensor=None, lead_s=None) -> str:
+def _other_cause(best_rows, e0, sensor=None, lead_s=None) -> str:
     """Why an estimator is not limited by model error: sensor cases, start, band."""
-    lead = "" if e0 is None else f"it scores {e0:.3f} even with the exact model, so "
+    lead = "" if e0 is None else f"not the model ({e0:.3f} with the exact model); "
     if sensor is not None:
         return lead + sensor
     band = _worst_band(best_rows)
     if band is None:
-        return f"{lead}the limit is outside the model (no band errors recorded)"
+        return f"{lead}no band errors recorded to say more"
     name, value = band
-    conv = _median_of(best_rows, "convergence_s")
     low_share = _low_share(best_rows)
     if low_share >= LOW_SHARE:
-        return lead + _start_or_drift(label, low_share, conv, lead_s)
+        return lead + _start_or_drift(low_share, _median_of(best_rows, "convergence_s"), lead_s)
     if name == "10-20 Hz":
-        return (f"{lead}the sensor is the likely limit: the relative error of {label} is "
-                f"largest in the 10-20 Hz band (band NRMSE {value:.3f}), where the anti-alias "
-                f"filter and noise act")
-    return (f"{lead}no single cause stands out: the relative error of {label} is largest in "
-            f"the {name} band (band NRMSE {value:.3f})")
+        return (f"{lead}the sensor is the likely limit: its relative error is largest in "
+                f"10-20 Hz (band NRMSE {value:.3f}), where anti-alias filter and noise act")
+    return (f"{lead}no single cause stands out: its relative error is largest in {name} "
+            f"(band NRMSE {value:.3f})")
 
 
 def _cause(scores, rows, case, speed, pick, lead_s) -> str:
@@ -159,37 +156,30 @@ def _cause(scores, rows, case, speed, pick, lead_s) -> str:
     best_rows = rows[(rows["speed_kmh"] == speed) & (rows["label"] == pick["label"])]
     e95, floor = pick["p95"], _floor95(best_rows)
     e0 = _exact_model_p95(scores, case, speed, pick["label"])
-    if floor > 0 and e95 < floor:
-        return (f"model error dominates: its p95 error ({e95:.3f}) is even below the head-mass "
-                f"floor (p95 of |δm/m| over the draws, {floor:.3f}), which binds only the "
-                f"force above the head-suspension resonance; part of this force lies below it")
     if floor > 0 and e95 <= FLOOR_FACTOR * floor:
-        return (f"model error dominates: the head-mass floor (p95 of |δm/m| over the draws, "
-                f"{floor:.3f}) is {floor / e95:.0%} of its p95 error ({e95:.3f}), and above "
-                f"the head-suspension resonance no estimator goes below it")
+        return (f"model error dominates: the head-mass floor {floor:.3f} is {floor / e95:.0%} "
+                f"of its p95")
     if e0 is not None and e0 <= MODEL_SHARE * e95:
-        return (f"model error dominates: with the exact model it scores {e0:.3f} against "
-                f"{e95:.3f} at {case['uncertainty_pct']:g} % uncertainty "
-                f"(head-mass floor {floor:.3f})")
-    return _other_cause(best_rows, pick["label"], e0,
-                        _sensor_spread(scores, case, best_rows, pick["label"]), lead_s)
+        return (f"model error dominates: {e0:.3f} with the exact model, {e95:.3f} at "
+                f"{case['uncertainty_pct']:g} % (head-mass floor {floor:.3f})")
+    return _other_cause(best_rows, e0, _sensor_spread(scores, case, best_rows, pick["label"]),
+                        lead_s)
 
 
 def _limit_sentence(scores, rows, case, speed, ranks, lead_s) -> str:
     p95 = ranks["p95"].dropna()
     lo, hi = float(p95.min()), float(p95.max())
-    picks = [(kind, p) for kind, p in (("offline", _pick(ranks, False)),
-                                       ("online", _pick(ranks, True))) if p is not None]
-    picks.sort(key=lambda kp: kp[1]["p95"])
+    picks = [p for p in (_pick(ranks, True), _pick(ranks, False)) if p is not None]
+    picks.sort(key=lambda p: p["p95"])
     if len(p95) > 1 and hi - lo <= ALIKE_RTOL * lo:
-        best = picks[0][1]
-        return (f"All {len(p95)} estimators score alike here (p95 {lo:.3f}-{hi:.3f}), so what "
-                f"limits them is common to all; for {best['label']}, "
+        best = picks[0]
+        return (f"All {len(p95)} estimators score alike here (p95 {lo:.3f}-{hi:.3f}): the "
+                f"limit is common to all. {best['label']}: "
                 f"{_cause(scores, rows, case, speed, best, lead_s)}.")
-    causes = " ".join(f"{p['label']} (best {kind}): {_cause(scores, rows, case, speed, p, lead_s)}."
-                      for kind, p in picks)
+    causes = " ".join(f"{p['label']}: {_cause(scores, rows, case, speed, p, lead_s)}."
+                      for p in picks)
     if len(p95) > 1:
-        return f"The estimators differ (p95 {lo:.3f}-{hi:.3f}), so the method matters. {causes}"
+        return f"The estimators differ (p95 {lo:.3f}-{hi:.3f}). {causes}"
     return causes
 
 
