@@ -43,21 +43,29 @@ PLUGIN_DIR = Path(__file__).resolve().parent / "plugin_example"
 #: through the default sensor (fitted with it), "+10%" with the all-+10 %
 #: truth. Each bound is at most 1.3x the value measured (in the comment).
 THRESHOLDS: dict[str, dict[str, float]] = {
-    "inertial": {"seed": 0.7, "benchmark-3mass": 0.7, "ood:seed": 0.7, "ood:seed+10%": 0.7,
-                 "ood:benchmark-3mass": 0.7, "ood:benchmark-3mass+10%": 0.7},
-    "luenberger-pso": {"seed": 0.7, "benchmark-3mass": 0.7, "ood:seed": 0.7,
-                       "ood:seed+10%": 0.7, "ood:benchmark-3mass": 0.7,
-                       "ood:benchmark-3mass+10%": 0.7},
-    "akf": {"seed": 0.7, "benchmark-3mass": 0.7, "ood:seed": 0.7, "ood:seed+10%": 0.7,
-            "ood:benchmark-3mass": 0.7, "ood:benchmark-3mass+10%": 0.7},
-    "akf-rts": {"seed": 0.7, "benchmark-3mass": 0.7, "ood:seed": 0.7, "ood:seed+10%": 0.7,
-                "ood:benchmark-3mass": 0.7, "ood:benchmark-3mass+10%": 0.7},
-    "gplfm": {"seed": 0.7, "benchmark-3mass": 0.7, "ood:seed": 0.7, "ood:seed+10%": 0.7,
-              "ood:benchmark-3mass": 0.7, "ood:benchmark-3mass+10%": 0.7},
-    "uio": {"seed": 0.7, "benchmark-3mass": 0.7, "ood:seed": 0.7, "ood:seed+10%": 0.7,
-            "ood:benchmark-3mass": 0.7, "ood:benchmark-3mass+10%": 0.7},
-    "jis": {"seed": 0.7, "benchmark-3mass": 0.7, "ood:seed": 0.7, "ood:seed+10%": 0.7,
-            "ood:benchmark-3mass": 0.7, "ood:benchmark-3mass+10%": 0.7},
+    # measured 2026-12-15 in record order: seed, benchmark-3mass, ood:seed, ood:seed+10%,
+    # ood:benchmark-3mass, ood:benchmark-3mass+10%; bounds = floor(1.3 x measured).
+    # measured 0.4386, 0.4484, 0.4622, 0.4505, 0.4666, 0.4539
+    "inertial": {"seed": 0.570, "benchmark-3mass": 0.582, "ood:seed": 0.600,
+        "ood:seed+10%": 0.585, "ood:benchmark-3mass": 0.606, "ood:benchmark-3mass+10%": 0.590},
+    # measured 0.1401, 0.3518, 0.1926, 0.1927, 0.2708, 0.2668
+    "luenberger-pso": {"seed": 0.182, "benchmark-3mass": 0.457, "ood:seed": 0.250,
+        "ood:seed+10%": 0.250, "ood:benchmark-3mass": 0.352, "ood:benchmark-3mass+10%": 0.346},
+    # measured 0.0425, 0.0698, 0.0888, 0.1229, 0.1093, 0.1358
+    "akf": {"seed": 0.055, "benchmark-3mass": 0.090, "ood:seed": 0.115, "ood:seed+10%": 0.159,
+        "ood:benchmark-3mass": 0.142, "ood:benchmark-3mass+10%": 0.176},
+    # measured 0.0422, 0.0416, 0.0293, 0.0960, 0.0259, 0.0946
+    "akf-rts": {"seed": 0.054, "benchmark-3mass": 0.054, "ood:seed": 0.038, "ood:seed+10%": 0.124,
+        "ood:benchmark-3mass": 0.033, "ood:benchmark-3mass+10%": 0.123},
+    # measured 0.0343, 0.0100, 0.0154, 0.0932, 0.0074, 0.0920
+    "gplfm": {"seed": 0.044, "benchmark-3mass": 0.012, "ood:seed": 0.020, "ood:seed+10%": 0.121,
+        "ood:benchmark-3mass": 0.009, "ood:benchmark-3mass+10%": 0.119},
+    # measured 0.0803, 0.0813, 0.0780, 0.1066, 0.0621, 0.0951
+    "uio": {"seed": 0.104, "benchmark-3mass": 0.105, "ood:seed": 0.101, "ood:seed+10%": 0.138,
+        "ood:benchmark-3mass": 0.080, "ood:benchmark-3mass+10%": 0.123},
+    # measured 0.0804, 0.0808, 0.0765, 0.1107, 0.0636, 0.1009
+    "jis": {"seed": 0.104, "benchmark-3mass": 0.105, "ood:seed": 0.099, "ood:seed+10%": 0.143,
+        "ood:benchmark-3mass": 0.082, "ood:benchmark-3mass+10%": 0.131},
 }
 
 BUILTINS = ("luenberger-pso", "akf", "akf-rts", "gplfm", "uio", "jis", "inertial")
