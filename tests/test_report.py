@@ -319,7 +319,7 @@ def test_page_sections_in_order_and_self_contained(tmp_path):
 
 def test_hostile_label_is_escaped(tmp_path):
     evil = "<script>alert(1)</script>"
-    labels = {evil: True, "akf-rts": False}
+    labels = {evil: True, "akf-rts": False, r"$\frac$ & co": False}  # mathtext must not parse
     store = FakeStore(meta(labels=labels), robustness_scores(labels=labels, draws=3),
                       failures=pd.DataFrame([{"task_key": "k", "speed_kmh": 250.0,
                                               "uncertainty_pct": 10.0, "draw": 1,
@@ -332,6 +332,7 @@ def test_hostile_label_is_escaped(tmp_path):
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html and "&lt;b&gt;boom" in html
     assert "<b>boom" not in html
     assert evil in pd.read_csv(out["summary.csv"])["signal"].tolist()
+    assert r"$\frac$ &amp; co" in html
 
 
 def test_speeds_study_has_no_uncertainty_section(tmp_path):

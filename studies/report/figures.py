@@ -10,9 +10,11 @@ studies store's shape and returns ``None`` when it has nothing to draw.
 from __future__ import annotations
 
 import base64
+import functools
 import io
 import warnings
 
+import matplotlib
 import numpy as np
 import pandas as pd
 import seaborn as sns
@@ -31,6 +33,15 @@ DPI = 90
 #: Gain axis of the |P̂/P| figure (the caption says it is clipped there).
 GAIN_LIMITS = (0.2, 5.0)
 _LABEL = "dynamic NRMSE"
+
+
+def _plain_text(draw):
+    """Draw with mathtext off: labels come from plugins and ``$`` must print as ``$``."""
+    @functools.wraps(draw)
+    def wrapper(*args, **kwargs):
+        with matplotlib.rc_context({"text.parse_math": False}):
+            return draw(*args, **kwargs)
+    return wrapper
 
 
 def _figure(width: float, height: float, nrows: int = 1, ncols: int = 1, **kw):
@@ -61,6 +72,7 @@ def _palette(labels) -> dict:
     return dict(zip(labels, sns.color_palette("tab10", len(labels)), strict=False))
 
 
+@_plain_text
 def error_vs_speed(rows: pd.DataFrame) -> str | None:
     """Median (solid) and p95 (dashed) dynamic NRMSE against speed, online and offline apart.
 
@@ -91,6 +103,7 @@ def error_vs_speed(rows: pd.DataFrame) -> str | None:
     return data_uri(fig)
 
 
+@_plain_text
 def error_vs_uncertainty(rows: pd.DataFrame) -> str | None:
     """Box plots of the dynamic NRMSE per estimator, one box per uncertainty level (all speeds).
 
@@ -119,6 +132,7 @@ def error_vs_uncertainty(rows: pd.DataFrame) -> str | None:
     return data_uri(fig)
 
 
+@_plain_text
 def error_vs_head_mass(rows: pd.DataFrame) -> str | None:
     """Dynamic NRMSE against the draw's head-mass error, with the floor |δm/m|.
 
@@ -161,6 +175,7 @@ def _window(entry: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.asarray(entry["t"])[win], both[win, 0], both[win, 1]
 
 
+@_plain_text
 def time_series(entries: list[dict]) -> str | None:
     """Truth against estimate over the report window (20 Hz low-pass) and their histograms.
 
@@ -193,6 +208,7 @@ def time_series(entries: list[dict]) -> str | None:
     return data_uri(fig)
 
 
+@_plain_text
 def transfer(entries: list[dict]) -> tuple[str | None, list[dict]]:
     """|P̂/P| over 0.5-20 Hz per estimator, one panel per speed.
 
@@ -241,6 +257,7 @@ def _log_axes(ax) -> None:
         axis.set_minor_locator(NullLocator())
 
 
+@_plain_text
 def sensor_cases(table: pd.DataFrame, order: list) -> str | None:
     """Worst-over-speeds p95 dynamic NRMSE per sensor case and estimator, told and not told.
 
