@@ -52,6 +52,25 @@ _BANDS = {"band_0.5_2_nrmse": "0.5-2 Hz", "band_2_5_nrmse": "2-5 Hz",
           "band_5_10_nrmse": "5-10 Hz", "band_10_20_nrmse": "10-20 Hz"}
 
 
+#: Suffix the studies config gives a case's not-told twin (``studies.config.NOT_TOLD``).
+NOT_TOLD = " (not told)"
+
+
+def hardware(case: str) -> str:
+    """The sensor case a row's hardware is, its not-told suffix removed.
+
+    Parameters
+    ----------
+    case : str
+        A ``sensor_case`` value.
+
+    Returns
+    -------
+    str
+    """
+    return case.removesuffix(NOT_TOLD)
+
+
 def _pick(ranks: pd.DataFrame, online: bool) -> dict | None:
     sub = ranks[(ranks["online"] == online) & ranks["p95"].notna()]
     if sub.empty:
@@ -214,25 +233,6 @@ def recommend(scores: pd.DataFrame, lead_s: float | None = None) -> list[dict]:
                     "offline": _pick(at, False),
                     "limit": _limit_sentence(scores, rows, case, speed, at, lead_s)})
     return out
-
-
-#: Suffix the studies config gives a case's not-told twin (``studies.config.NOT_TOLD``).
-NOT_TOLD = " (not told)"
-
-
-def hardware(case: str) -> str:
-    """The sensor case a row's hardware is, its not-told suffix removed.
-
-    Parameters
-    ----------
-    case : str
-        A ``sensor_case`` value.
-
-    Returns
-    -------
-    str
-    """
-    return case.removesuffix(NOT_TOLD)
 
 
 def _parsed(label: str, default: dict) -> dict:
