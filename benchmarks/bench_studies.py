@@ -16,7 +16,10 @@ Rows (``benchmarks/run.py`` format):
   (estimate + score), at 50 and 300 km/h.
 * ``studies/scaling``: the quick study's tasks (context prepared once) run on
   an embedded LocalCluster of 1 and of 2 workers, cluster start-up excluded,
-  scatter included; the speed-up is the ratio (target >= 1.7 on 2 cores).
+  scatter included; the speed-up is the ratio (target >= 1.7 on 2 cores),
+  with the workers' CPU share (their CPU seconds over workers x wall) to tell
+  a machine shared with other jobs from idle workers, and the machine's own
+  ceiling (two busy loops in two processes against one).
 * ``studies/overhead``: per-task cost of the machinery with empty tasks (no
   draws) through 2 Dask workers, and of one store transaction.
 
@@ -88,6 +91,23 @@ def _where_time_goes(rows, out: Path) -> None:
             rows.append(_row("per-estimator", f"{label}@{speed:g}kmh", seconds, "s/draw"))
 
 
+_BUSY = "s = 0\nfor i in range(20_000_000):\n    s += i\n"
+
+
+def _machine_ceiling(rows) -> None:
+    """Speed-up of 2 pure-Python busy loops in 2 processes over 1: what the machine gives."""
+    def wall(n: int) -> float:
+        t0 = time.perf_counter()
+        procs = [subprocess.Popen([sys.executable, "-c", _BUSY]) for _ in range(n)]
+        for p in procs:
+            p.wait()
+        return time.perf_counter() - t0
+
+    one, two = wall(1), wall(2)
+    rows.append(_row("scaling", "machine_ceiling_1_to_2", 2 * one / two, "x",
+                     "two busy loops in two processes vs one: the best any code gets here now"))
+
+
 def _scaling(rows) -> None:
     from studies import config, runner
 
@@ -102,10 +122,15 @@ def _scaling(rows) -> None:
     for n in (1, 2):
         ex = runner.DaskExecutor(runner.Backend("local", workers=n))
         try:
+            cpu0 = ex.client.run(time.process_time)
             t0 = time.perf_counter()
             shared = ex.share(ctx)
             results = list(ex.map(runner.run_task, specs, shared))
             walls[n] = time.perf_counter() - t0
+            cpu = sum(ex.client.run(time.process_time)[w] - cpu0[w] for w in cpu0)
+            rows.append(_row("scaling", f"worker_cpu_share_{n}_worker", cpu / (n * walls[n]),
+                             "", "worker CPU s / (workers x wall): < 1 = waiting for a "
+                             "core (machine shared) or idle at the tail"))
             if n == 1:
                 rows.append(_row("overhead", "tasks_in_quick_study", len(results), "tasks"))
         finally:
@@ -113,6 +138,7 @@ def _scaling(rows) -> None:
         rows.append(_row("scaling", f"tasks_wall_{n}_worker", walls[n], "s",
                          "quick study's tasks, scatter included, start-up excluded"))
     rows.append(_row("scaling", "speedup_1_to_2", walls[1] / walls[2], "x", "target >= 1.7"))
+    _machine_ceiling(rows)
     _overhead(rows, ctx)
 
 

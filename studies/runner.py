@@ -405,7 +405,7 @@ def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False) -
         specs = plan(cfg)
         done = store.done()
         todo = [s for s in specs if s.key not in done]
-        ran, failed = 0, 0
+        ran = 0
         if todo:
             bar = tqdm(total=len(todo), desc=cfg.study, unit="task", file=sys.stderr,
                        disable=quiet, dynamic_ncols=True)
@@ -416,7 +416,6 @@ def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False) -
             for spec, result in ex.map(run_task, todo, shared):
                 store.write_task(spec.key, result)
                 ran += 1
-                failed += len(result.failures)
                 bar.update()
             bar.close()
     finally:

@@ -13,7 +13,8 @@ from studies.cli import main
 
 GOOD = """
 kind = "robustness"
-estimators = ["akf", { name = "inertial", params = { highpass_hz = 0.05 }, label = "inertial-0.05" }]
+estimators = ["akf",
+              { name = "inertial", params = { highpass_hz = 0.05 }, label = "inertial-0.05" }]
 [scenario]
 speeds_kmh = [300]
 uncertainty_pct = [0, 10]

@@ -12,7 +12,8 @@ from studies.store import KEY_COLUMNS, Store
 
 SENSORS = """
 kind = "sensors"
-estimators = ["inertial", { name = "inertial", params = { highpass_hz = 0.05 }, label = "inertial-0.05" }]
+estimators = ["inertial",
+              { name = "inertial", params = { highpass_hz = 0.05 }, label = "inertial-0.05" }]
 [scenario]
 speeds_kmh = [300]
 runs = 1
@@ -31,7 +32,8 @@ told = [true]
 
 COUPLED = """
 kind = "robustness"
-estimators = ["inertial", { name = "inertial", params = { highpass_hz = 0.05 }, label = "inertial-0.05" }]
+estimators = ["inertial",
+              { name = "inertial", params = { highpass_hz = 0.05 }, label = "inertial-0.05" }]
 [plant]
 mode = "coupled"
 [scenario]

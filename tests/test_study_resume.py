@@ -18,7 +18,8 @@ from studies.store import SCORE_COLUMNS, Store
 
 CFG = """
 kind = "robustness"
-estimators = ["inertial", { name = "inertial", params = { highpass_hz = 0.05 }, label = "inertial-0.05" }]
+estimators = ["inertial",
+              { name = "inertial", params = { highpass_hz = 0.05 }, label = "inertial-0.05" }]
 [scenario]
 speeds_kmh = [50]
 uncertainty_pct = [0, 10, 20]
