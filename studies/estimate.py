@@ -69,7 +69,34 @@ OFFSET_WARN_M_S2 = 1.0
 # ------------------------------------------------------------------ inputs
 @dataclass
 class Job:
-    """Validated inputs of one ``estimate`` run (nothing written yet)."""
+    """Validated inputs of one ``estimate`` run (nothing written yet).
+
+    Attributes
+    ----------
+    recording : studies.userfiles.Recording
+        The accelerations on a uniform grid.
+    pantograph : plant.Pantograph
+        The nominal model the estimators are fitted on.
+    pantograph_source : str
+        Preset name or TOML path as given.
+    sensor : plant.sensors.Accelerometer or None
+        The data sheet handed to ``fit`` (``None``: ideal sampler).
+    sensor_source : str or None
+        Its TOML path.
+    prior_force, prior_source : float, str
+        Prior mean force (N) and where it comes from (:func:`prior_force`).
+    names : list of str
+        Estimators to run.
+    window : ndarray of bool
+        Samples the statistics are taken over; ``window_s`` its first and
+        last time (s).
+    out : Path
+        Output folder (not created yet).
+    chunk_s, overlap_s, offline_overlap_s : float
+        Chunking of :func:`estimate_chunked` (s), see the module docstring.
+    notes : list of str
+        Warnings about the input, printed and shown in the report.
+    """
 
     recording: userfiles.Recording
     pantograph: object
@@ -222,7 +249,21 @@ def _offset_notes(rec) -> list[str]:
 # -------------------------------------------------------------- estimation
 @dataclass
 class EstimatorRun:
-    """One estimator's output on the record and what produced it."""
+    """One estimator's output on the record and what produced it.
+
+    Attributes
+    ----------
+    name, source : str
+        Registry name and origin (``builtin``, ``plugin:<dist>``, ``runtime``).
+    params, tags : dict
+        ``get_params()`` of the fitted estimator and its class tags.
+    force : ndarray, shape (n,)
+        Estimated contact force (N).
+    variance : ndarray, shape (n,) or None
+        Posterior variance of the force (N²) where the estimator gives one.
+    fit_s, estimate_s : float
+        Wall time of the fit and of the chunked estimate (s).
+    """
 
     name: str
     source: str
@@ -302,16 +343,34 @@ def run_estimator(name: str, job: Job) -> EstimatorRun:
 
 
 # ------------------------------------------------------------------ outputs
-def force_table(t: np.ndarray, runs: list[EstimatorRun]):
-    """``force.csv`` as a DataFrame: ``t_s``, ``P_<name>_N`` and ``var_<name>_N2``."""
-    import pandas as pd
+#: Rows of ``force.csv`` formatted per block: bounds the text buffer, not the result.
+CSV_BLOCK_ROWS = 100_000
 
-    cols = {"t_s": t}
+
+def force_columns(runs: list[EstimatorRun]) -> list[tuple[str, np.ndarray]]:
+    """The estimate columns of ``force.csv``: ``P_<name>_N`` and ``var_<name>_N2``."""
+    cols = []
     for r in runs:
-        cols[f"P_{r.name}_N"] = r.force
+        cols.append((f"P_{r.name}_N", r.force))
         if r.variance is not None:
-            cols[f"var_{r.name}_N2"] = r.variance
-    return pd.DataFrame(cols)
+            cols.append((f"var_{r.name}_N2", r.variance))
+    return cols
+
+
+def write_force_csv(fh, t: np.ndarray, runs: list[EstimatorRun]) -> None:
+    """Write ``force.csv`` to the text file ``fh``, block by block.
+
+    Forces with 17 significant digits (``%.17g``: every float64 reads back
+    exactly), time with 15; ``np.savetxt`` per block is ~4x faster than
+    ``DataFrame.to_csv`` and never copies the whole table.
+    """
+    cols = force_columns(runs)
+    fh.write(",".join(["t_s"] + [name for name, _ in cols]) + "\n")
+    fmt = ["%.15g"] + ["%.17g"] * len(cols)
+    for a in range(0, t.size, CSV_BLOCK_ROWS):
+        b = min(t.size, a + CSV_BLOCK_ROWS)
+        block = np.column_stack([t[a:b]] + [values[a:b] for _, values in cols])
+        np.savetxt(fh, block, fmt=fmt, delimiter=",")
 
 
 def statistics_table(runs: list[EstimatorRun], job: Job):
@@ -341,11 +400,10 @@ def write_outputs(job: Job, runs: list[EstimatorRun], versions: dict) -> list[Pa
     from plant._io import atomic_write
 
     stats = statistics_table(runs, job)
-    forces = force_table(job.recording.t, runs)
     html = render_report(job, runs, stats, versions)
     return [
-        atomic_write(job.out / "force.csv", lambda fh: forces.to_csv(fh, index=False),
-                     mode="w"),
+        atomic_write(job.out / "force.csv",
+                     lambda fh: write_force_csv(fh, job.recording.t, runs), mode="w"),
         atomic_write(job.out / "statistics.csv", lambda fh: stats.to_csv(fh, index=False),
                      mode="w"),
         atomic_write(job.out / "index.html", lambda fh: fh.write(html), mode="w"),
@@ -489,7 +547,10 @@ def filtered_forces(runs: list[EstimatorRun], dt: float) -> np.ndarray:
     """The estimates after the 20 Hz zero-phase low-pass, one column each, shape (n, k)."""
     from estimators.scoring import lowpass
 
-    return lowpass(np.column_stack([r.force for r in runs]), dt)
+    out = np.empty((runs[0].force.size, len(runs)))
+    for j, r in enumerate(runs):  # column by column: the filter's copies stay 1-D
+        out[:, j] = lowpass(r.force, dt)
+    return out
 
 
 def disagreement(filtered: np.ndarray, window: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
