@@ -517,8 +517,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 # ------------------------------------------------------------------ report
-#: Most points drawn per line in a whole-record figure (every k-th sample).
-PLOT_POINTS = 4000
+#: Records up to this many samples are drawn sample by sample; longer ones as
+#: statistics over bins (a line of millions of points only shows ink).
+RAW_POINTS = 20_000
+#: Most bins of a binned whole-record figure; bins are at least 1 s long.
+PLOT_BINS = 2000
 #: Length of the full-resolution zoom at the window's start (s).
 ZOOM_S = 5.0
 _DPI = 100
@@ -573,22 +576,33 @@ def disagreement(filtered: np.ndarray, window: np.ndarray) -> tuple[np.ndarray, 
     return rms, corr
 
 
-def _stride(n: int) -> int:
-    return max(1, int(np.ceil(n / PLOT_POINTS)))
+def _bins(t: np.ndarray, x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """Bin centres, ``x`` cut into bins (axis 1) and the bin length (s); the tail is dropped."""
+    m = max(int(round(1.0 / dt)), int(np.ceil(t.size / PLOT_BINS)))
+    nb = t.size // m
+    return t[: nb * m].reshape(nb, m).mean(axis=1), x[: nb * m].reshape(nb, m, -1), m * dt
 
 
-def _fig_series(t, filtered, names, window) -> str:
+def _fig_series(t, filtered, names, window, dt) -> str:
     fig, ax = _figure(2, 1, (9.0, 6.0))
-    step = _stride(t.size)
     zoom = window & (t <= t[window][0] + ZOOM_S)
+    if t.size <= RAW_POINTS:
+        for j, name in enumerate(names):
+            ax[0, 0].plot(t, filtered[:, j], lw=0.7, label=name)
+        ax[0, 0].set_title("whole record")
+        ax[0, 0].set_ylabel("P, 20 Hz low-pass (N)")
+    else:
+        tb, xb, width = _bins(t, filtered, dt)
+        for j, name in enumerate(names):
+            ax[0, 0].plot(tb, xb[:, :, j].std(axis=1), lw=0.8, label=name)
+        ax[0, 0].set_title(f"whole record: σ of each estimate in {width:g} s bins")
+        ax[0, 0].set_ylabel("σ in bin (N)")
     for j, name in enumerate(names):
-        ax[0, 0].plot(t[::step], filtered[::step, j], lw=0.7, label=name)
         ax[1, 0].plot(t[zoom], filtered[zoom, j], lw=0.9, label=name)
-    ax[0, 0].set_title(f"whole record (one sample in {step})" if step > 1 else "whole record")
     ax[1, 0].set_title(f"first {ZOOM_S:g} s of the statistics window, every sample")
+    ax[1, 0].set_ylabel("P, 20 Hz low-pass (N)")
     for a in ax[:, 0]:
         a.set_xlabel("t (s)")
-        a.set_ylabel("P, 20 Hz low-pass (N)")
         a.grid(alpha=0.3)
     ax[0, 0].legend(fontsize=8, ncol=min(4, len(names)))
     fig.tight_layout()
@@ -624,18 +638,27 @@ def _fig_matrices(rms, corr, names) -> str | None:
     return _png(fig)
 
 
-def _fig_spread(t, filtered, names) -> str | None:
+def _fig_spread(t, filtered, names, dt) -> str | None:
     if len(names) < 2:
         return None
     fig, ax = _figure(2, 1, (9.0, 5.0))
-    step = _stride(t.size)
-    ts, x = t[::step], filtered[::step]
-    ax[0, 0].fill_between(ts, x.min(axis=1), x.max(axis=1), alpha=0.35, label="min–max")
-    ax[0, 0].plot(ts, np.median(x, axis=1), lw=0.8, color="k", label="median")
-    ax[0, 0].set_ylabel("P (N)")
+    spread = filtered.std(axis=1)
+    if t.size <= RAW_POINTS:
+        ax[0, 0].fill_between(t, filtered.min(axis=1), filtered.max(axis=1), alpha=0.35,
+                              label="min–max")
+        ax[0, 0].plot(t, np.median(filtered, axis=1), lw=0.8, color="k", label="median")
+        ax[0, 0].set_ylabel("P (N)")
+        ax[1, 0].plot(t, spread, lw=0.8)
+        ax[1, 0].set_ylabel("σ across estimators (N)")
+    else:
+        tb, rng, width = _bins(t, np.ptp(filtered, axis=1)[:, None], dt)
+        ax[0, 0].plot(tb, rng[:, :, 0].max(axis=1), lw=0.8, label="largest in bin")
+        ax[0, 0].plot(tb, np.median(rng[:, :, 0], axis=1), lw=0.8, label="median in bin")
+        ax[0, 0].set_ylabel(f"max - min across (N), {width:g} s bins")
+        _, sb, _ = _bins(t, spread[:, None], dt)
+        ax[1, 0].plot(tb, np.sqrt(np.mean(sb[:, :, 0] ** 2, axis=1)), lw=0.8)
+        ax[1, 0].set_ylabel("RMS of σ across (N)")
     ax[0, 0].legend(fontsize=8)
-    ax[1, 0].plot(ts, x.std(axis=1), lw=0.8)
-    ax[1, 0].set_ylabel("σ across estimators (N)")
     for a in ax[:, 0]:
         a.set_xlabel("t (s)")
         a.grid(alpha=0.3)
@@ -723,7 +746,7 @@ def render_report(job: Job, runs: list[EstimatorRun], stats, versions: dict) -> 
         statistics=_styled(stats[keep], "stats"), versions=versions,
         rms_table=_matrix_table(rms, names, "rms", 2) if len(names) > 1 else None,
         corr_table=_matrix_table(corr, names, "corr", 3) if len(names) > 1 else None,
-        fig_series=_fig_series(t, filtered, names, job.window),
+        fig_series=_fig_series(t, filtered, names, job.window, job.dt),
         fig_hist=_fig_histograms(filtered, names, job.window),
         fig_matrices=_fig_matrices(rms, corr, names),
-        fig_spread=_fig_spread(t, filtered, names))
+        fig_spread=_fig_spread(t, filtered, names, job.dt))

@@ -206,3 +206,15 @@ def test_gravity_offset_is_warned_about(tmp_path, capsys):
     _run([path, "--pantograph", "seed", "--estimators", "inertial", "--g", "--out", tmp_path])
     assert "warning: frame channel mean is 9.8 m/s²" in capsys.readouterr().err
     assert "frame channel mean" in (tmp_path / "index.html").read_text()
+
+
+def test_long_record_report_uses_binned_figures(tmp_path):
+    data = synthetic_training(Pantograph.preset("seed"), 1e-3, seed=12, duration=25.0)
+    path = tmp_path / "long.csv"
+    pd.DataFrame({"t": np.arange(data.acc.shape[0]) * 1e-3, "a1": data.acc[:, 0],
+                  "a2": data.acc[:, 1]}).to_csv(path, index=False)
+    _run([path, "--pantograph", "seed", "--estimators", "uio,inertial", "--chunk", "10",
+          "--out", tmp_path / "out"])
+    html = (tmp_path / "out" / "index.html").read_text()
+    assert html.count('src="data:image/png;base64,') == 4
+    assert len(pd.read_csv(tmp_path / "out" / "force.csv")) == data.acc.shape[0]
