@@ -121,13 +121,13 @@ import numpy as np
 from plant import Pantograph
 from plant.sensors import Accelerometer
 
-from . import _kalman
+from . import _kalman, _tuning
 from . import _validate as check
 from ._kalman_model import AugmentedModel, augmented_model
-from .base import Estimate, ForceEstimator, TrainingData
+from .base import Estimate, ForceEstimator, NotFittedError, TrainingData, check_accelerations
 
-__all__ = ["AugmentedKalmanFilter", "AugmentedModel", "random_walk_model", "DUMMY_FORCE",
-           "PRIOR_FORCE_STD", "METHODS"]
+__all__ = ["AugmentedKalmanFilter", "AugmentedModel", "random_walk_model",
+           "likelihood_model", "DUMMY_FORCE", "PRIOR_FORCE_STD", "METHODS"]
 
 #: Dummy-measurement default, as a force: ``dummy_std = DUMMY_FORCE / k_N``.
 DUMMY_FORCE = 200.0
@@ -173,8 +173,42 @@ def random_walk_model(model: Pantograph, dt: float, *, force_rw_std: float,
                            prior_force=[[-1.0 / tau]] if prior else None)
 
 
+def likelihood_model(model: Pantograph, dt: float, *, force_rw_std: float,
+                     acc_noise_std: float | None,
+                     sensor: Accelerometer | None = None) -> AugmentedModel:
+    """The model whose likelihood ``tuning="record"`` maximises over ``force_rw_std``.
+
+    The accelerations alone cannot see a random walk's mean (the pair is not
+    detectable without the dummy row), and the dummy row is not data: its
+    zeros would add a likelihood of the deflection instead of the record's.
+    So the likelihood is that of the accelerations under the model of the
+    wide prior, the first-order Gauss-Markov force of std
+    :data:`PRIOR_FORCE_STD` with the random walk's intensity (the same
+    increments over times short against ``2 σ² / q``), stationary from the
+    first sample, without the dummy row.
+    """
+    q = float(force_rw_std) ** 2
+    pole = [[-q / (2.0 * PRIOR_FORCE_STD ** 2)]]
+    return augmented_model(model, dt, force_a=pole, force_g=[[1.0]], force_qc=q,
+                           sensor=sensor, acc_noise_std=acc_noise_std, dummy_std=None,
+                           prior_force=pole)
+
+
 #: Values of the ``method`` parameter.
 METHODS = ("fast", "filterpy")
+
+#: Names of the hyperparameters (keys of a ``tuning`` dict).
+HYPERPARAMETERS = ("force_rw_std", "dummy_std")
+
+#: ``tuning="record"``: leading segment tuned on (s) for ``akf`` (half a 2 s
+#: record, so a conformance record's second half is estimated causally),
+#: grid factors around the start, cap on likelihood evaluations, tolerance,
+#: bounds of ``force_rw_std`` (N/sqrt(s)).
+RECORD_SEGMENT_S = 1.0
+RECORD_GRID = (0.25, 4.0)
+RECORD_MAX_EVALUATIONS = 12
+RECORD_FTOL = 1e-9
+RW_BOUNDS = (1.0, 1e4)
 
 
 class AugmentedKalmanFilter(ForceEstimator):
@@ -196,6 +230,21 @@ class AugmentedKalmanFilter(ForceEstimator):
         ``"fast"``: exact start-up, then the steady-state gain as a vectorised
         LTI recursion. ``"filterpy"``: filterpy's predict/update loop from the
         same prior (same result, slow).
+    tuning : {"training", "record"} or dict
+        Where the hyperparameters come from. ``"training"``: the parameters
+        ``force_rw_std`` and ``dummy_std`` as given (their defaults were
+        chosen on training records). ``"record"``: ``force_rw_std`` by maximum
+        likelihood of the accelerations of the first ``tuning_segment_s``
+        seconds of each record passed to ``estimate``
+        (:func:`likelihood_model`, warm start ``force_rw_std``, :meth:`tune`);
+        the dummy stays. A dict such as ``{"force_rw_std": 80.0}`` fixes the
+        values it names (N/sqrt(s), m) over the parameters.
+    tuning_segment_s : float or None
+        Seconds at the start of the record that ``"record"`` tuning uses
+        (``None``: the whole record; a shorter record is used whole); at
+        least :data:`estimators._tuning.MIN_TUNING_S`. For ``akf`` the
+        estimate after the segment is causal; before its end it depends on
+        the whole segment through the tuned intensity.
 
     Attributes
     ----------
@@ -207,6 +256,9 @@ class AugmentedKalmanFilter(ForceEstimator):
         The dummy std used (m).
     acc_noise_var_ : ndarray, shape (2,)
         Measurement-noise variance assumed per channel (m²/s⁴).
+    hyper_ : dict
+        ``force_rw_std`` and ``dummy_std`` of the fitted design (the warm
+        start of ``"record"`` tuning).
     """
 
     tags = {
@@ -219,34 +271,103 @@ class AugmentedKalmanFilter(ForceEstimator):
     }
 
     _smoother = False
+    _name = "akf"
 
     def __init__(self, force_rw_std: float = 50.0, acc_noise_std: float | None = None,
-                 dummy_std: float | None = None, method: str = "fast"):
+                 dummy_std: float | None = None, method: str = "fast", tuning="training",
+                 tuning_segment_s: float | None = RECORD_SEGMENT_S):
         self.force_rw_std = force_rw_std
         self.acc_noise_std = acc_noise_std
         self.dummy_std = dummy_std
         self.method = method
+        self.tuning = tuning
+        self.tuning_segment_s = tuning_segment_s
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
         q = check.positive("force_rw_std", self.force_rw_std)
-        r = None if self.acc_noise_std is None else check.positive("acc_noise_std",
-                                                                   self.acc_noise_std)
+        if self.acc_noise_std is not None:
+            check.positive("acc_noise_std", self.acc_noise_std)
         check.option("method", self.method, METHODS)
+        tuning = _tuning.check_tuning(self.tuning, HYPERPARAMETERS)
+        _tuning.check_segment(self.tuning_segment_s)
         if self.dummy_std is None:
             dummy = DUMMY_FORCE / model.stiffness[-1]
         else:
             dummy = check.positive("dummy_std", self.dummy_std)
-        aug = random_walk_model(model, dt, force_rw_std=q, acc_noise_std=r, dummy_std=dummy,
-                                sensor=sensor, prior=True)
-        self.kalman_ = _kalman.SteadyStateKalman.design(
-            aug.f, aug.h, aug.q, aug.r, prior=aug.prior, smoother=self._smoother)
-        self.augmented_ = aug
-        self.dummy_std_ = dummy
-        self.acc_noise_var_ = np.diag(aug.r)[:2].copy()
+        hyper = {"force_rw_std": q, "dummy_std": dummy}
+        if isinstance(tuning, dict):
+            hyper.update(tuning)
+        self.augmented_, self.kalman_ = self._design(model, dt, sensor, **hyper)
+        self.hyper_ = hyper
+        self.dummy_std_ = hyper["dummy_std"]
+        self.acc_noise_var_ = np.diag(self.augmented_.r)[:2].copy()
+
+    def _design(self, model, dt, sensor, *, force_rw_std, dummy_std):
+        r = None if self.acc_noise_std is None else float(self.acc_noise_std)
+        aug = random_walk_model(model, dt, force_rw_std=force_rw_std, acc_noise_std=r,
+                                dummy_std=dummy_std, sensor=sensor, prior=True)
+        return aug, _kalman.SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r,
+                                                     prior=aug.prior, smoother=self._smoother)
+
+    def tune(self, acc) -> dict:
+        """Hyperparameters ``estimate`` uses on the record ``acc``.
+
+        With ``tuning="record"``: ``force_rw_std`` by maximum likelihood of
+        the accelerations of the record's first ``tuning_segment_s`` seconds
+        under :func:`likelihood_model`, from the fitted value (grid: times
+        1/4 and 4), then L-BFGS-B, at most :data:`RECORD_MAX_EVALUATIONS`
+        likelihoods, bounds :data:`RW_BOUNDS`. Otherwise the fitted values.
+        Nothing is stored: ``estimate`` calls this and stays free of state.
+
+        Parameters
+        ----------
+        acc : array_like, shape (n, 2)
+            The record's accelerations (m/s²).
+
+        Returns
+        -------
+        dict
+            ``force_rw_std`` (N/sqrt(s)), ``dummy_std`` (m),
+            ``log_likelihood`` (of the tuning segment; NaN when nothing was
+            tuned on the record), ``n_evaluations``, ``on_bound``.
+
+        Raises
+        ------
+        InputError
+            If the record is shorter than :data:`estimators._tuning.MIN_TUNING_S`.
+        """
+        if not hasattr(self, "hyper_"):
+            raise NotFittedError(f"{type(self).__name__} is not fitted: call fit(model, dt) "
+                                 f"before tune()")
+        out = dict(self.hyper_, log_likelihood=float("nan"), n_evaluations=0, on_bound=())
+        if self.tuning != "record":
+            return out
+        seg = _tuning.tuning_segment(check_accelerations(acc), self.dt_,
+                                     _tuning.check_segment(self.tuning_segment_s))
+        r = None if self.acc_noise_std is None else float(self.acc_noise_std)
+
+        def loglik(theta):
+            aug = likelihood_model(self.model_, self.dt_, force_rw_std=theta["force_rw_std"],
+                                   acc_noise_std=r, sensor=self.sensor_)
+            ss = _kalman.SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r, prior=aug.prior,
+                                                  smoother=False)
+            return ss.log_likelihood(seg)
+
+        fit = _tuning.maximise(loglik, {"force_rw_std": self.hyper_["force_rw_std"]},
+                               {"force_rw_std": RW_BOUNDS}, grid=RECORD_GRID,
+                               max_evaluations=RECORD_MAX_EVALUATIONS, ftol=RECORD_FTOL,
+                               units={"force_rw_std": "N/sqrt(s)"}, who=self._name)
+        out.update(fit.values, log_likelihood=fit.log_likelihood,
+                   n_evaluations=fit.n_evaluations, on_bound=fit.on_bound)
+        return out
 
     def _estimate(self, acc: np.ndarray, static_force: float) -> Estimate:
         ss, aug = self.kalman_, self.augmented_
+        if self.tuning == "record":
+            p = self.tune(acc)
+            aug, ss = self._design(self.model_, self.dt_, self.sensor_,
+                                   force_rw_std=p["force_rw_std"], dummy_std=p["dummy_std"])
         z = np.column_stack([acc, np.zeros(acc.shape[0])])
         i, n = aug.force_index, aug.n_plant
         if check.option("method", self.method, METHODS) == "fast":

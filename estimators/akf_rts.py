@@ -57,7 +57,13 @@ records of 4-5 s the dynamic NRMSE rises from 0.004 / 0.002 at rest to
 
 from __future__ import annotations
 
-from .akf import AugmentedKalmanFilter
+from .akf import METHODS, AugmentedKalmanFilter
+
+#: ``tuning="record"``: leading segment tuned on (s); offline, so longer than
+#: ``akf``'s (the cost is bounded by the evaluation cap and this length).
+RECORD_SEGMENT_S = 8.0
+
+__all__ = ["AugmentedKalmanSmoother", "METHODS", "RECORD_SEGMENT_S"]
 
 
 class AugmentedKalmanSmoother(AugmentedKalmanFilter):
@@ -76,6 +82,11 @@ class AugmentedKalmanSmoother(AugmentedKalmanFilter):
     method : {"fast", "filterpy"}
         ``"fast"``: steady-state filter and smoother as LTI recursions.
         ``"filterpy"``: filterpy's loop and ``rts_smoother`` (slow).
+    tuning : {"training", "record"} or dict
+        As :class:`estimators.akf.AugmentedKalmanFilter`.
+    tuning_segment_s : float or None
+        Seconds at the start of the record that ``"record"`` tuning uses
+        (``None``: the whole record; a shorter record is used whole).
 
     Attributes
     ----------
@@ -93,3 +104,11 @@ class AugmentedKalmanSmoother(AugmentedKalmanFilter):
     }
 
     _smoother = True
+    _name = "akf-rts"
+
+    def __init__(self, force_rw_std: float = 50.0, acc_noise_std: float | None = None,
+                 dummy_std: float | None = None, method: str = "fast", tuning="training",
+                 tuning_segment_s: float | None = RECORD_SEGMENT_S):
+        super().__init__(force_rw_std=force_rw_std, acc_noise_std=acc_noise_std,
+                         dummy_std=dummy_std, method=method, tuning=tuning,
+                         tuning_segment_s=tuning_segment_s)

@@ -108,11 +108,11 @@ from scipy import optimize
 from plant import Pantograph
 from plant.sensors import Accelerometer
 
-from . import _kalman
+from . import _kalman, _tuning
 from . import _validate as check
 from ._kalman_model import AugmentedModel, augmented_model
 from .akf import METHODS
-from .base import Estimate, ForceEstimator, TrainingData
+from .base import Estimate, ForceEstimator, NotFittedError, TrainingData, check_accelerations
 
 #: Seed of the synthetic training record used when ``fit`` gets no training data.
 TRAINING_SEED = 2019
@@ -120,6 +120,21 @@ TRAINING_SEED = 2019
 #: Coarse start grid of the likelihood maximisation (length scale s, force std N).
 _GRID_LENGTH = (0.01, 0.03, 0.1, 0.3)
 _GRID_STD = (20.0, 60.0)
+
+#: Names of the hyperparameters (keys of a ``tuning`` dict).
+HYPERPARAMETERS = ("length_scale", "force_std")
+
+#: ``tuning="record"``: default segment (s; None = whole record), grid factors
+#: around the training fit, cap on likelihood evaluations, L-BFGS-B tolerance.
+RECORD_SEGMENT_S = 8.0
+RECORD_GRID = (1.0 / 3.0, 3.0)
+RECORD_MAX_EVALUATIONS = 14
+RECORD_FTOL = 1e-9
+
+
+def _bounds(dt: float) -> dict:
+    """Bounds of the likelihood maximisation: ℓ in [2 dt, 10 s], σ_f in [0.1, 1e4] N."""
+    return {"length_scale": (2.0 * dt, 10.0), "force_std": (0.1, 1e4)}
 
 
 def matern_state_space(nu: float, length_scale: float, force_std: float):
@@ -187,6 +202,20 @@ class GaussianProcessLatentForce(ForceEstimator):
     method : {"fast", "filterpy"}
         ``"fast"``: steady-state filter and smoother as LTI recursions.
         ``"filterpy"``: filterpy's loop and ``rts_smoother`` (slow).
+    tuning : {"training", "record"} or dict
+        Where ``(ℓ, σ_f)`` come from. ``"training"``: maximum likelihood on
+        the training record at ``fit``, kept for every record. ``"record"``:
+        maximum likelihood of the accelerations of each record passed to
+        ``estimate`` (its first ``tuning_segment_s`` seconds), warm-started
+        from the training fit (:meth:`tune`). A dict such as
+        ``{"length_scale": 0.03, "force_std": 40.0}`` fixes the values it
+        names (s, N); the others are fitted on the training record.
+        ``length_scale`` / ``force_std`` given as parameters stay fixed in
+        every mode.
+    tuning_segment_s : float or None
+        Seconds at the start of the record that ``"record"`` tuning uses
+        (``None``: the whole record); at least
+        :data:`estimators._tuning.MIN_TUNING_S`.
 
     Attributes
     ----------
@@ -197,6 +226,9 @@ class GaussianProcessLatentForce(ForceEstimator):
         (NaN when both were given).
     n_evaluations_ : int
         Likelihood evaluations spent by the fit.
+    training_fit_ : dict
+        ``length_scale``, ``force_std`` from the training record (or fixed):
+        the warm start of ``"record"`` tuning.
     kalman_ : estimators._kalman.SteadyStateKalman
         Steady-state design.
     augmented_ : estimators.akf.AugmentedModel
@@ -214,13 +246,16 @@ class GaussianProcessLatentForce(ForceEstimator):
 
     def __init__(self, nu: float = 2.5, length_scale: float | None = None,
                  force_std: float | None = None, acc_noise_std: float | None = None,
-                 training_seed: int = TRAINING_SEED, method: str = "fast"):
+                 training_seed: int = TRAINING_SEED, method: str = "fast",
+                 tuning="training", tuning_segment_s: float | None = RECORD_SEGMENT_S):
         self.nu = nu
         self.length_scale = length_scale
         self.force_std = force_std
         self.acc_noise_std = acc_noise_std
         self.training_seed = training_seed
         self.method = method
+        self.tuning = tuning
+        self.tuning_segment_s = tuning_segment_s
 
     # ------------------------------------------------------------------ fit
     def _design(self, model, dt, length_scale, force_std, smoother=True, sensor=None):
@@ -243,6 +278,11 @@ class GaussianProcessLatentForce(ForceEstimator):
                                                                         self.length_scale)
         fixed_s = None if self.force_std is None else check.positive("force_std",
                                                                      self.force_std)
+        tuning = _tuning.check_tuning(self.tuning, HYPERPARAMETERS)
+        _tuning.check_segment(self.tuning_segment_s)
+        if isinstance(tuning, dict):
+            fixed_l = tuning.get("length_scale", fixed_l)
+            fixed_s = tuning.get("force_std", fixed_s)
         self.n_evaluations_ = 0
         self.log_likelihood_ = float("nan")
         if fixed_l is None or fixed_s is None:
@@ -255,13 +295,15 @@ class GaussianProcessLatentForce(ForceEstimator):
                                               fixed_l, fixed_s, sensor)
         self.length_scale_ = float(fixed_l)
         self.force_std_ = float(fixed_s)
+        self.training_fit_ = {"length_scale": self.length_scale_, "force_std": self.force_std_}
         self.augmented_, self.kalman_ = self._design(model, dt, self.length_scale_,
                                                      self.force_std_, sensor=sensor)
         self.acc_noise_var_ = np.diag(self.augmented_.r)[:2].copy()
 
     def _maximise(self, model, dt, acc, fixed_l, fixed_s, sensor=None):
         """Maximum likelihood over the free ones of (log ℓ, log σ_f)."""
-        bounds_all = [(np.log(2.0 * dt), np.log(10.0)), (np.log(0.1), np.log(1e4))]
+        b = _bounds(dt)
+        bounds_all = [tuple(np.log(b["length_scale"])), tuple(np.log(b["force_std"]))]
         free = [fixed_l is None, fixed_s is None]
 
         def unpack(theta):
@@ -292,9 +334,71 @@ class GaussianProcessLatentForce(ForceEstimator):
         self.log_likelihood_ = -float(min(res.fun, min(values)))
         return unpack(theta)
 
+    # --------------------------------------------------------------- tuning
+    def tune(self, acc) -> dict:
+        """Hyperparameters ``estimate`` uses on the record ``acc``.
+
+        With ``tuning="record"``: maximum likelihood of the accelerations of
+        the record's first ``tuning_segment_s`` seconds over the free ones of
+        ``(ℓ, σ_f)``, from the training fit (grid: each one times 1/3 and 3),
+        then L-BFGS-B, at most :data:`RECORD_MAX_EVALUATIONS` likelihoods.
+        Otherwise the fitted values. Nothing is stored: ``estimate`` calls
+        this and stays free of state.
+
+        Parameters
+        ----------
+        acc : array_like, shape (n, 2)
+            The record's accelerations (m/s²).
+
+        Returns
+        -------
+        dict
+            ``length_scale`` (s), ``force_std`` (N), ``log_likelihood`` (of
+            the tuning segment; NaN when nothing was tuned on the record),
+            ``n_evaluations``, ``on_bound`` (the bounds the maximum is on).
+
+        Raises
+        ------
+        InputError
+            If the record is shorter than the tuning segment or than
+            :data:`estimators._tuning.MIN_TUNING_S`.
+        """
+        if not hasattr(self, "training_fit_"):
+            raise NotFittedError(f"{type(self).__name__} is not fitted: call fit(model, dt) "
+                                 f"before tune()")
+        out = dict(self.training_fit_, log_likelihood=float("nan"), n_evaluations=0,
+                   on_bound=())
+        if self.tuning != "record":
+            return out
+        acc = check_accelerations(acc)
+        seg = _tuning.tuning_segment(acc, self.dt_, _tuning.check_segment(self.tuning_segment_s))
+        free = {k: v for k, v in self.training_fit_.items()
+                if getattr(self, k) is None}
+        if not free:
+            return out
+        fixed = {k: v for k, v in self.training_fit_.items() if k not in free}
+
+        def loglik(theta):
+            p = dict(fixed, **theta)
+            _, ss = self._design(self.model_, self.dt_, p["length_scale"], p["force_std"],
+                                 smoother=False, sensor=self.sensor_)
+            return ss.log_likelihood(seg)
+
+        fit = _tuning.maximise(loglik, free, {k: _bounds(self.dt_)[k] for k in free},
+                               grid=RECORD_GRID, max_evaluations=RECORD_MAX_EVALUATIONS,
+                               ftol=RECORD_FTOL, units={"length_scale": "s", "force_std": "N"},
+                               who="gplfm")
+        out.update(fit.values, log_likelihood=fit.log_likelihood,
+                   n_evaluations=fit.n_evaluations, on_bound=fit.on_bound)
+        return out
+
     # ------------------------------------------------------------- estimate
     def _estimate(self, acc: np.ndarray, static_force: float) -> Estimate:
         ss, aug = self.kalman_, self.augmented_
+        if self.tuning == "record":
+            p = self.tune(acc)
+            aug, ss = self._design(self.model_, self.dt_, p["length_scale"], p["force_std"],
+                                   sensor=self.sensor_)
         i, n = aug.force_index, aug.n_plant
         if check.option("method", self.method, METHODS) == "fast":
             x, var = ss.smooth(acc, index=i)

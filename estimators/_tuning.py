@@ -1,0 +1,236 @@
+"""Hyperparameters of the Kalman-family estimators by maximum likelihood.
+
+What ``akf``, ``akf-rts`` and ``gplfm`` share for their ``tuning``
+parameter:
+
+* :func:`check_tuning`: the three forms of ``tuning`` (``"training"``,
+  ``"record"``, or a dict of fixed hyperparameters), validated with one-line
+  :class:`~plant.validate.InputError`\\ s;
+* :func:`tuning_segment`: the leading samples of a record that ``"record"``
+  tuning sees, refused when shorter than :data:`MIN_TUNING_S`;
+* :func:`maximise`: a deterministic, bounded maximisation of a
+  log-likelihood over log-hyperparameters (a small grid around a warm start,
+  then L-BFGS-B with a capped number of evaluations), which warns once,
+  naming the bound, when the maximum lies on one.
+
+The likelihoods themselves are the estimators' (innovation likelihood of the
+accelerations, :func:`estimators._kalman_filter.log_likelihood`): they need
+no force, so they can be computed on the very record being estimated
+(Nayek, Chakraborty & Narasimhan 2019 fit their GPLFM that way).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import optimize
+
+from ._validate import InputError
+
+#: Values of ``tuning`` that are strings.
+MODES = ("training", "record")
+
+#: Shortest segment ``tuning="record"`` accepts (s): about ten periods of the
+#: slowest force content the estimators resolve (the 0.3-20 Hz band's low end
+#: is ~3 s; one second is ~20 periods of the 20 Hz end and holds 2000 samples
+#: of both channels at 1 kHz, for at most two hyperparameters).
+MIN_TUNING_S = 1.0
+
+#: Relative distance (in log space, fraction of the bound interval) below which
+#: a maximum counts as on its bound.
+BOUND_TOL = 1e-3
+
+
+def check_tuning(tuning, names: Sequence[str]):
+    """Validate a ``tuning`` value.
+
+    Parameters
+    ----------
+    tuning : {"training", "record"} or dict
+        A dict maps some of ``names`` to positive finite floats (fixed values).
+    names : sequence of str
+        The estimator's tunable hyperparameters.
+
+    Returns
+    -------
+    str or dict
+        The mode, or a new dict of floats.
+
+    Raises
+    ------
+    InputError
+        On any other value.
+    """
+    if isinstance(tuning, str):
+        if tuning not in MODES:
+            raise InputError(f"tuning must be one of {', '.join(map(repr, MODES))} or a dict "
+                             f"of {', '.join(names)}, got {tuning!r}")
+        return tuning
+    if not isinstance(tuning, dict) or not tuning:
+        raise InputError(f"tuning must be 'training', 'record' or a non-empty dict of "
+                         f"{', '.join(names)}, got {tuning!r}")
+    out = {}
+    for key, value in tuning.items():
+        if key not in names:
+            raise InputError(f"tuning has unknown key {key!r} (known: {', '.join(names)})")
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            v = float("nan")
+        if not (np.isfinite(v) and v > 0) or isinstance(value, bool):
+            raise InputError(f"tuning[{key!r}] must be a positive finite number, got {value!r}")
+        out[key] = v
+    return out
+
+
+def tuning_segment(acc: np.ndarray, dt: float, segment_s: float | None) -> np.ndarray:
+    """The leading ``segment_s`` seconds of ``acc`` (all of it for ``None``, or
+    when the record is shorter).
+
+    Raises
+    ------
+    InputError
+        If the record is shorter than :data:`MIN_TUNING_S`.
+    """
+    n_min = int(np.ceil(MIN_TUNING_S / dt - 1e-9))
+    if acc.shape[0] < n_min:
+        raise InputError(f"record too short to tune on: {acc.shape[0]} samples = "
+                         f"{acc.shape[0] * dt:g} s, need >= {MIN_TUNING_S:g} s")
+    if segment_s is None:
+        return acc
+    return acc[:int(round(segment_s / dt))]
+
+
+def check_segment(segment_s) -> float | None:
+    """Validate ``tuning_segment_s``: ``None`` or a number >= :data:`MIN_TUNING_S`."""
+    if segment_s is None:
+        return None
+    try:
+        v = float(segment_s)
+    except (TypeError, ValueError):
+        v = float("nan")
+    if not (np.isfinite(v) and v >= MIN_TUNING_S) or isinstance(segment_s, bool):
+        raise InputError(f"tuning_segment_s must be None or a number >= {MIN_TUNING_S:g} s, "
+                         f"got {segment_s!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class Fit:
+    """Result of :func:`maximise`.
+
+    Attributes
+    ----------
+    values : dict
+        Hyperparameters at the maximum (natural units).
+    log_likelihood : float
+        The maximised log-likelihood.
+    n_evaluations : int
+        Likelihood evaluations spent.
+    on_bound : tuple of str
+        Descriptions of the bounds the maximum lies on (empty: interior).
+    """
+
+    values: dict
+    log_likelihood: float
+    n_evaluations: int
+    on_bound: tuple
+
+
+def maximise(loglik: Callable[[dict], float], start: dict, bounds: dict, *,
+             grid: Sequence[float] = (1.0,), max_evaluations: int = 60,
+             ftol: float = 1e-10, units: dict | None = None, who: str = "") -> Fit:
+    """Maximise ``loglik`` over the logs of the hyperparameters, bounded and deterministic.
+
+    The grid multiplies each hyperparameter of ``start`` in turn by the
+    factors of ``grid`` (the others at their start value); L-BFGS-B then
+    starts from the best grid point (finite-difference gradients in log
+    space, at most ``max_evaluations`` evaluations in all).
+
+    Parameters
+    ----------
+    loglik : callable
+        ``dict -> float``; a non-finite value or a ``ValueError`` counts as
+        minus infinity (e.g. a design the Riccati solver refuses).
+    start : dict
+        Warm start (natural units); its keys are the free hyperparameters.
+    bounds : dict
+        ``name -> (low, high)`` (natural units, > 0).
+    grid : sequence of float
+        Factors around the start (1 is always included).
+    max_evaluations : int
+        Cap on likelihood evaluations.
+    ftol : float
+        L-BFGS-B relative tolerance on the objective.
+    units : dict, optional
+        Unit of each hyperparameter, for the warning.
+    who : str
+        Estimator name, for the warning.
+
+    Returns
+    -------
+    Fit
+
+    Warns
+    -----
+    RuntimeWarning
+        Once per call site and message when the maximum is on a bound: that
+        value is used.
+    """
+    names = list(start)
+    lo = np.log([bounds[k][0] for k in names])
+    hi = np.log([bounds[k][1] for k in names])
+    seen = {"n": 0, "theta": None, "fun": np.inf}
+
+    def nll(theta):
+        if seen["n"] >= max_evaluations:
+            raise _Budget
+        seen["n"] += 1
+        try:  # a refused design (ValueError) is a point outside the model's domain
+            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                value = -loglik(dict(zip(names, np.exp(theta), strict=True)))
+        except ValueError:
+            value = 1e300
+        value = value if np.isfinite(value) else 1e300
+        if value < seen["fun"]:
+            seen["theta"], seen["fun"] = np.array(theta, dtype=float), value
+        return value
+
+    x0 = np.clip(np.log([start[k] for k in names]), lo, hi)
+    points = [x0]
+    for i in range(len(names)):
+        for factor in grid:
+            if factor != 1.0:
+                p = x0.copy()
+                p[i] = np.clip(p[i] + np.log(factor), lo[i], hi[i])
+                points.append(p)
+    try:
+        values = [nll(p) for p in points]
+        optimize.minimize(nll, points[int(np.argmin(values))], method="L-BFGS-B",
+                          bounds=list(zip(lo, hi, strict=True)),
+                          options={"ftol": ftol, "gtol": 1e-6, "eps": 1e-4, "maxiter": 100})
+    except _Budget:  # the cap is exact: the best point seen so far is the result
+        pass
+    theta, fun = seen["theta"], seen["fun"]
+    if not fun < 1e300:
+        raise ValueError(f"{who}: no hyperparameters in the bounds give a valid design")
+    span = hi - lo
+    units = units or {}
+    on_bound = []
+    for k, t, a, b, s in zip(names, theta, lo, hi, span, strict=True):
+        for side, edge in (("lower", a), ("upper", b)):
+            if abs(t - edge) <= BOUND_TOL * s:
+                on_bound.append(f"{k} at its {side} bound {np.exp(edge):.4g} {units.get(k, '')}"
+                                .rstrip())
+    if on_bound:
+        warnings.warn(f"{who} tuning: likelihood maximum on a bound ({'; '.join(on_bound)}); "
+                      f"using it", RuntimeWarning, stacklevel=3)
+    return Fit(values={k: float(v) for k, v in zip(names, np.exp(theta), strict=True)},
+               log_likelihood=-float(fun), n_evaluations=seen["n"], on_bound=tuple(on_bound))
+
+
+class _Budget(Exception):
+    """The evaluation cap of :func:`maximise` is reached."""
