@@ -556,24 +556,54 @@ def filtered_forces(runs: list[EstimatorRun], dt: float) -> np.ndarray:
     return out
 
 
+def _centred(filtered: np.ndarray, window: np.ndarray, j: int) -> np.ndarray:
+    x = filtered[window, j]  # a copy
+    x -= x.mean()
+    return x
+
+
 def disagreement(filtered: np.ndarray, window: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Pairwise dynamic RMS differences (N, means removed) and correlations over the window.
 
     With no truth, how far the estimators are apart is the evidence: two
     methods built on different assumptions that agree to a few N are more
-    credible than one alone.
+    credible than one alone. Computed pair by pair on 1-D copies, so a long
+    record never needs a second ``(n, k)`` array.
     """
-    x = filtered[window]
-    x = x - x.mean(axis=0)
-    k = x.shape[1]
+    k = filtered.shape[1]
+    sd = np.array([_centred(filtered, window, j).std() for j in range(k)])
     rms = np.zeros((k, k))
+    corr = np.diag(np.where(sd > 0, 1.0, np.nan))
     for i in range(k):
+        xi = _centred(filtered, window, i)
         for j in range(i + 1, k):
-            rms[i, j] = rms[j, i] = float(np.sqrt(np.mean((x[:, i] - x[:, j]) ** 2)))
-    sd = x.std(axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        corr = (x.T @ x) / x.shape[0] / np.outer(sd, sd)
+            d = _centred(filtered, window, j)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                corr[i, j] = corr[j, i] = np.dot(xi, d) / d.size / (sd[i] * sd[j])
+            d -= xi
+            rms[i, j] = rms[j, i] = float(np.sqrt(np.dot(d, d) / d.size))
     return rms, corr
+
+
+def across(filtered: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum, maximum and standard deviation across estimators at each instant.
+
+    Accumulated column by column (1-D temporaries only); the σ is the
+    population one, ``sqrt(mean(x²) - mean(x)²)``, clipped at 0.
+    """
+    lo, hi = filtered[:, 0].copy(), filtered[:, 0].copy()
+    s1, s2 = filtered[:, 0].copy(), filtered[:, 0] ** 2
+    for j in range(1, filtered.shape[1]):
+        c = filtered[:, j]
+        np.minimum(lo, c, out=lo)
+        np.maximum(hi, c, out=hi)
+        s1 += c
+        s2 += c * c
+    k = filtered.shape[1]
+    s1 /= k
+    s2 /= k
+    s2 -= s1 * s1
+    return lo, hi, np.sqrt(np.maximum(s2, 0.0, out=s2), out=s2)
 
 
 def _bins(t: np.ndarray, x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, float]:
@@ -611,10 +641,12 @@ def _fig_series(t, filtered, names, window, dt) -> str:
 
 def _fig_histograms(filtered, names, window) -> str:
     fig, ax = _figure(size=(9.0, 3.2))
-    x = filtered[window]
-    edges = np.histogram_bin_edges(x, bins=60)
+    lo = min(filtered[window, j].min() for j in range(len(names)))
+    hi = max(filtered[window, j].max() for j in range(len(names)))
+    edges = np.linspace(lo, hi, 61) if hi > lo else 60
     for j, name in enumerate(names):
-        ax[0, 0].hist(x[:, j], bins=edges, density=True, histtype="step", lw=1.2, label=name)
+        ax[0, 0].hist(filtered[window, j], bins=edges, density=True, histtype="step", lw=1.2,
+                      label=name)
     ax[0, 0].set_xlabel("P, 20 Hz low-pass (N)")
     ax[0, 0].set_ylabel("density (1/N)")
     ax[0, 0].legend(fontsize=8)
@@ -642,16 +674,16 @@ def _fig_spread(t, filtered, names, dt) -> str | None:
     if len(names) < 2:
         return None
     fig, ax = _figure(2, 1, (9.0, 5.0))
-    spread = filtered.std(axis=1)
+    lo, hi, spread = across(filtered)
     if t.size <= RAW_POINTS:
-        ax[0, 0].fill_between(t, filtered.min(axis=1), filtered.max(axis=1), alpha=0.35,
-                              label="min–max")
+        ax[0, 0].fill_between(t, lo, hi, alpha=0.35, label="min–max")
         ax[0, 0].plot(t, np.median(filtered, axis=1), lw=0.8, color="k", label="median")
         ax[0, 0].set_ylabel("P (N)")
         ax[1, 0].plot(t, spread, lw=0.8)
         ax[1, 0].set_ylabel("σ across estimators (N)")
     else:
-        tb, rng, width = _bins(t, np.ptp(filtered, axis=1)[:, None], dt)
+        hi -= lo  # the range, in place
+        tb, rng, width = _bins(t, hi[:, None], dt)
         ax[0, 0].plot(tb, rng[:, :, 0].max(axis=1), lw=0.8, label="largest in bin")
         ax[0, 0].plot(tb, np.median(rng[:, :, 0], axis=1), lw=0.8, label="median in bin")
         ax[0, 0].set_ylabel(f"max - min across (N), {width:g} s bins")

@@ -310,8 +310,12 @@ def _read_csv_columns(path: Path) -> tuple[list[str], callable]:
                          ) from None
 
     def load(cols):
-        try:
-            frame = pd.read_csv(path, usecols=cols, low_memory=False)
+        import warnings
+
+        try:  # low_memory (the default) parses in blocks: ~0.1 GB for 3.6 M rows, not ~0.4 GB
+            with warnings.catch_warnings():  # mixed types: _numeric names the bad value
+                warnings.simplefilter("ignore", pd.errors.DtypeWarning)
+                frame = pd.read_csv(path, usecols=cols)
         except (OSError, UnicodeDecodeError, pd.errors.ParserError, ValueError) as exc:
             raise InputError(f"cannot read {str(path)!r} as CSV: "
                              f"{str(exc).splitlines()[0]}") from None
@@ -416,7 +420,7 @@ def _numeric(name: str, values, where: str) -> np.ndarray:
 
     values = np.asarray(values)
     if values.dtype.kind in "biuf":
-        return values.astype(float)
+        return np.asarray(values, dtype=float)  # no copy of a float64 column
     num = pd.to_numeric(pd.Series(values), errors="coerce").to_numpy(dtype=float)
     bad = np.flatnonzero(np.isnan(num) & pd.notna(pd.Series(values)).to_numpy())
     if bad.size:
@@ -451,6 +455,18 @@ def _grid(t: np.ndarray, rate_hz: float | None, where: str) -> tuple[np.ndarray,
         raise InputError(f"{where}: non-uniform sampling at sample {i} (t = {t[i]!r} s): step "
                          f"{steps[i - 1]:.6g} s, sample time {1.0 / rate_hz:.6g} s")
     return np.concatenate([[0], np.cumsum(k, dtype=np.int64)]), float(rate_hz)
+
+
+def _on_grid(t_file: np.ndarray, acc: np.ndarray, rate_hz, where: str):
+    """``(t, acc, rate)`` on the uniform grid; gaps become NaN rows (no copy without gaps)."""
+    index, rate = _grid(t_file, rate_hz, where)
+    if index[-1] + 1 == index.size:  # no gap: t copied so the file's table can be freed
+        return np.array(t_file, dtype=float), acc, rate
+    t = np.full(int(index[-1]) + 1, np.nan)
+    t[index] = t_file
+    grid_acc = np.full((t.size, 2), np.nan)
+    grid_acc[index] = acc
+    return t, grid_acc, rate
 
 
 def _runs(missing: np.ndarray) -> list[tuple[int, int]]:
@@ -531,17 +547,17 @@ def read_recording(path, columns: dict | None = None, rate_hz: float | None = No
                          f"{sorted(lengths)}")
     acc = np.column_stack([_numeric(chosen[r], data[chosen[r]], where)
                            for r in ("a_frame", "a_head")])
+    if g:
+        acc *= G
     if chosen["t"] is None:
         if acc.shape[0] < 2:
             raise InputError(f"{where}: needs at least 2 samples, got {acc.shape[0]}")
-        index, rate, t_file = np.arange(acc.shape[0]), float(rate_hz), None
+        rate = float(rate_hz)
+        t, grid_acc = np.arange(acc.shape[0]) / rate, acc
     else:
-        t_file = _numeric(chosen["t"], data[chosen["t"]], where)
-        index, rate = _grid(t_file, rate_hz, where)
-    t = np.full(int(index[-1]) + 1, np.nan)
-    t[index] = t_file if t_file is not None else index / rate
-    grid_acc = np.full((t.size, 2), np.nan)
-    grid_acc[index] = acc * (G if g else 1.0)
+        t, grid_acc, rate = _on_grid(_numeric(chosen["t"], data[chosen["t"]], where), acc,
+                                     rate_hz, where)
+    del data  # the file's columns: only the grid is kept
     missing = np.isnan(grid_acc) | np.isnan(t)[:, None]
     filled = _fill(t, grid_acc, missing, fill, max_fill, where)
     bad = np.argwhere(~np.isfinite(grid_acc))
