@@ -49,6 +49,18 @@ vectorised LTI recursion) plus a closed-form correction for the prior
 ``KalmanFilter`` predict/update loop from the same prior (slow; for tests
 and benchmarks). The estimate is causal.
 
+``tuning="record"`` sets ``force_rw_std`` by maximum likelihood of the
+accelerations of the record's first ``tuning_segment_s`` seconds (default
+1 s) under :func:`likelihood_model` (the dummy row is not data, so it is
+left out of the likelihood), from the parameter's value: a grid of it times
+1/4, 1 and 4, then L-BFGS-B, stopped after exactly
+:data:`RECORD_MAX_EVALUATIONS` = 12 likelihoods (bounds
+:data:`RW_BOUNDS`; a maximum on one warns once, naming it). The estimate
+after the segment is causal; before the segment's end it depends on the
+whole segment through the tuned intensity (the conformance causality check,
+which changes a 3 s record after 1.5 s, passes with the 1 s default). A
+record shorter than 1 s is refused.
+
 References
 ----------
 Lourens, E., Reynders, E., De Roeck, G., Degrande, G., Lombaert, G. (2012).
@@ -78,6 +90,17 @@ force's standard deviation (25-40 N in EN 50367 terms), so the dummy only
 pins the drift the accelerations cannot see. Expressing the default through
 ``k_N`` keeps it meaningful across presets whose head springs differ by a
 factor 44 (160 N/m in ``seed`` to 7000 N/m in ``benchmark-3mass``).
+
+``tuning = "training"`` (the parameters as given). Measured with
+``benchmarks/bench_tuning.py`` (EN 50318 replay at 50 / 150 / 300 km/h,
+mid-run start, sensor told; 20 s synthetic 0.5-20 Hz and 0.3-5 Hz records):
+record tuning 0.332 / 0.115 / 0.084 / 0.085 / 0.062 against 0.352 / 0.112 /
+0.098 / 0.091 / 0.064 (``force_rw_std`` 15, 70, 179, 74, 27 N/sqrt(s), all
+interior), 2 % worse at 150 km/h, better elsewhere; on eight more draws of
+the synthetic records between 10 % better and 1 % worse; but on one other
+0.3-5 Hz draw the 1 s segment's lower intensity (22 N/sqrt(s)) made the
+filter lag, 0.081 against 0.042. It adds 0.21 s to a 20 s record, which
+the robustness study's budget does not hold. Record tuning stays an option.
 
 Measured on the EN 50318 replay (``benchmarks/scenarios.py``, 250 / 300
 km/h, ``seed`` pantograph, default sensor): dynamic NRMSE 0.080 / 0.097 told
@@ -186,6 +209,24 @@ def likelihood_model(model: Pantograph, dt: float, *, force_rw_std: float,
     :data:`PRIOR_FORCE_STD` with the random walk's intensity (the same
     increments over times short against ``2 σ² / q``), stationary from the
     first sample, without the dummy row.
+
+    Parameters
+    ----------
+    model : Pantograph
+        Nominal pantograph.
+    dt : float
+        Sample time (s).
+    force_rw_std : float
+        Random-walk intensity whose likelihood is wanted (N/sqrt(s)).
+    acc_noise_std : float or None
+        Noise std of both channels (m/s²); ``None``: the sensor's data sheet.
+    sensor : Accelerometer, optional
+        Its anti-alias filter states go into the model.
+
+    Returns
+    -------
+    AugmentedModel
+        With its stationary prior.
     """
     q = float(force_rw_std) ** 2
     pole = [[-q / (2.0 * PRIOR_FORCE_STD ** 2)]]

@@ -44,6 +44,14 @@ The same as ``akf`` (``force_rw_std = 50 N/sqrt(s)``, dummy ``200 N / k_N``),
 so that the two differ only by the backward pass; see :mod:`estimators.akf`
 for the measurements on the tuning records.
 
+``tuning = "training"``. ``tuning="record"`` (as in :mod:`estimators.akf`,
+on the first 8 s of the record) is within 2 % of it on the EN 50318 replay
+at 50 and 150 km/h and on 20 s synthetic 0.5-20 Hz and 0.3-5 Hz records and
+24 % better at 300 km/h (0.0032 against 0.0042; ``force_rw_std`` 197
+N/sqrt(s)), measured with ``benchmarks/bench_tuning.py``; it adds 0.25 s to
+a 20 s record, which the robustness study (thousands of records in a
+5-minute budget) cannot afford, so the default stays.
+
 Assumptions and known failure modes
 -----------------------------------
 As :mod:`estimators.akf`, and: offline only (the whole record is needed);

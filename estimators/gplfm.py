@@ -38,6 +38,15 @@ measured through the same sensor (anti-alias filter, noise) and starts in
 motion, like the records the estimator is scored on. Either hyperparameter
 can be fixed instead by passing it.
 
+``tuning="record"`` maximises the same likelihood on the accelerations of
+each record passed to ``estimate`` instead (its first ``tuning_segment_s``
+= 8 s), warm-started from the training fit: a grid of the training values
+and each one times 1/3 and 3, then L-BFGS-B, stopped after exactly
+:data:`RECORD_MAX_EVALUATIONS` = 14 likelihoods in all (deterministic;
+:meth:`GaussianProcessLatentForce.tune` returns the values and stores
+nothing). A maximum on a bound warns once, naming it, and is used; a record
+shorter than 1 s is refused (:data:`estimators._tuning.MIN_TUNING_S`).
+
 The record starts whenever the logger is switched on: the prior of the first
 sample is the stationary covariance of the joint model (the Matérn force is
 stationary, so this is the distribution of the state at a random instant in
@@ -76,6 +85,19 @@ noise is the sensor's, a property of the sensor and not of the force.
 ``training_seed = 2019`` (the year of the reference) is distinct from every
 scoring seed.
 
+``tuning = "training"``: measured with ``benchmarks/bench_tuning.py``
+(EN 50318 replay at 50 / 150 / 300 km/h, mid-run start, sensor told; 20 s
+synthetic records with flat 0.5-20 Hz and 0.3-5 Hz force spectra), record
+tuning scores dynamic NRMSE 0.273 / 0.029 / 0.0029 / 0.016 / 0.044 against
+0.270 / 0.018 / 0.048 / 0.016 / 0.014 for training: 16 times better at
+300 km/h (ℓ = 0.012 s there), 57 % and 210 % worse at 150 km/h and on the
+0.3-5 Hz record. The maxima are interior on every record (the capped search
+and the uncapped maximum alike), so the surface is sane; the likelihood is
+simply not the score: accelerations weigh the force by what the pantograph
+passes to them (high frequencies), the NRMSE by its own power (low
+frequencies), and the slow wander the Matérn prior causes is invisible to
+the likelihood. Record tuning adds 0.30 s to a 20 s record at 1 kHz.
+
 Assumptions
 -----------
 Linear nominal model known exactly; white accelerometer noise and the given
@@ -96,6 +118,8 @@ Known failure modes
   0.031 / 0.022 from rest, window 2 s after the switch-on).
 - Maximum likelihood tunes to the training record: a force spectrum that
   differs (another speed, another catenary) makes the prior wrong.
+  ``tuning="record"`` fits the record itself, but by the likelihood of its
+  accelerations, which can prefer a prior that scores worse (see Defaults).
 - Model errors, head mass above all, bias the force above the head-suspension
   resonance one for one.
 """
@@ -140,6 +164,15 @@ def _bounds(dt: float) -> dict:
 def matern_state_space(nu: float, length_scale: float, force_std: float):
     """State-space form of a Matérn GP.
 
+    Parameters
+    ----------
+    nu : {1.5, 2.5}
+        Smoothness.
+    length_scale : float
+        Length scale ℓ (s).
+    force_std : float
+        Standard deviation σ_f (N).
+
     Returns
     -------
     f : ndarray, shape (r, r)
@@ -174,6 +207,26 @@ def latent_force_model(model: Pantograph, dt: float, *, nu: float, length_scale:
     stationary covariance of the joint model (the Matérn force is
     stationary, so this is the distribution of the state of a record switched
     on at a random instant in operation, under the model).
+
+    Parameters
+    ----------
+    model : Pantograph
+        Nominal pantograph.
+    dt : float
+        Sample time (s).
+    nu, length_scale, force_std : float
+        The Matérn prior (see :func:`matern_state_space`).
+    acc_noise_std : float or None
+        Noise std of both channels (m/s²); ``None``: the sensor's data sheet
+        (0.05 m/s² without a sensor).
+    sensor : Accelerometer, optional
+        Its anti-alias filter states go into the model.
+    prior : bool
+        Also compute the wide prior.
+
+    Returns
+    -------
+    AugmentedModel
     """
     fg, lg, qg = matern_state_space(nu, length_scale, force_std)
     return augmented_model(model, dt, force_a=fg, force_g=lg, force_qc=qg, sensor=sensor,

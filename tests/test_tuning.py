@@ -50,7 +50,7 @@ def sensor():
 
 
 def _record(model, sensor, band, seconds=6.0, seed=31):
-    """Accelerations of ``model`` driven by a flat-spectrum force in ``band``, through ``sensor``."""
+    """Accelerations of ``model`` under a flat-spectrum force in ``band``, through ``sensor``."""
     rng = np.random.default_rng(seed)
     n, skip = int(seconds / DT), 3000
     force = band_limited_force(n + skip, DT, rng, mean=model.static_force, band=band)
