@@ -23,7 +23,8 @@ the time record tuning adds to one ``estimate`` of the 20 s flat record at
 
 Usage::
 
-    python benchmarks/bench_tuning.py [--speeds 50,150,300] [--quick]
+    python benchmarks/bench_tuning.py [--speeds 50,150,300]   # the tables
+    python benchmarks/run.py tuning                           # rows for make bench
 """
 
 from __future__ import annotations
@@ -89,35 +90,76 @@ def _best(fn):
     return best
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--speeds", default="50,150,300", help="km/h, comma-separated")
-    args = parser.parse_args(argv)
+def _fitted(model, sensor):
     import estimators
-    from estimators import gplfm
+
+    return {(name, t): estimators.get(name)(tuning=t).fit(model, sensor.dt, sensor=sensor)
+            for name in NAMES for t in ("training", "record")}
+
+
+def _accuracy(records, fitted, dt):
+    """One dict per (estimator, record): both NRMSEs, the record-tuned values, warnings."""
     from estimators.scoring import dynamic_nrmse
 
-    records, model, sensor = _records([float(v) for v in args.speeds.split(",")])
-    fitted = {(name, t): estimators.get(name)(tuning=t).fit(model, sensor.dt, sensor=sensor)
-              for name in NAMES for t in ("training", "record")}
-    print("| estimator | record | NRMSE training | NRMSE record | change | record-tuned "
-          "values | evaluations | on bound |")
-    print("|---|---|---|---|---|---|---|---|")
     for name in NAMES:
         for key, (acc, force, f0, win) in records.items():
-            score = {}
+            score, warned = {}, []
             for t in ("training", "record"):
                 with warnings.catch_warnings(record=True) as caught:
                     warnings.simplefilter("always")
                     out = fitted[name, t].estimate(acc, f0)
-                score[t] = dynamic_nrmse(force, out.force, sensor.dt, window=win)
-                for w in caught:
-                    print(f"  warning ({name}, {t}, {key}): {w.message}")
-            tuned = fitted[name, "record"].tune(acc)
-            change = score["record"] / score["training"] - 1.0
-            print(f"| {name} | {key} | {score['training']:.4f} | {score['record']:.4f} | "
-                  f"{100 * change:+.1f} % | {_short(tuned)} | {tuned['n_evaluations']} | "
-                  f"{'; '.join(tuned['on_bound']) or 'interior'} |", flush=True)
+                score[t] = dynamic_nrmse(force, out.force, dt, window=win)
+                warned += [f"{t}: {w.message}" for w in caught]
+            yield {"estimator": name, "record": key, "training": score["training"],
+                   "record_tuned": score["record"], "tuned": fitted[name, "record"].tune(acc),
+                   "warnings": warned}
+
+
+def _added_time(acc, f0, fitted):
+    """estimator -> (estimate time with training tuning, with record tuning), best of REPEATS."""
+    return {name: (_best(lambda n=name: fitted[n, "training"].estimate(acc, f0)),
+                   _best(lambda n=name: fitted[n, "record"].estimate(acc, f0)))
+            for name in NAMES}
+
+
+def run() -> list[dict]:
+    """Rows for ``benchmarks/run.py``: the record/training NRMSE ratio per estimator and
+    record, and the time record tuning adds to a 20 s record."""
+    records, model, sensor = _records([50.0, 150.0, 300.0])
+    fitted = _fitted(model, sensor)
+    rows = [{"benchmark": f"{r['estimator']} record/training", "metric": r["record"],
+             "value": r["record_tuned"] / r["training"], "unit": "ratio",
+             "note": f"NRMSE {r['training']:.4f} -> {r['record_tuned']:.4f}; "
+                     f"{_short(r['tuned'])}; {'; '.join(r['tuned']['on_bound']) or 'interior'}"}
+            for r in _accuracy(records, fitted, sensor.dt)]
+    acc, _, f0, _ = records["flat 0.5-20 Hz"]
+    for name, (t_train, t_rec) in _added_time(acc, f0, fitted).items():
+        rows.append({"benchmark": f"{name} record tuning", "metric": "added time, 20 s record",
+                     "value": t_rec - t_train, "unit": "s",
+                     "note": f"budget {BUDGET_S} s; estimate {t_train:.3f} s -> {t_rec:.3f} s"})
+    return rows
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--speeds", default="50,150,300", help="km/h, comma-separated")
+    args = parser.parse_args(argv)
+    from estimators import gplfm
+
+    records, model, sensor = _records([float(v) for v in args.speeds.split(",")])
+    fitted = _fitted(model, sensor)
+    print("| estimator | record | NRMSE training | NRMSE record | change | record-tuned "
+          "values | evaluations | on bound |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in _accuracy(records, fitted, sensor.dt):
+        tuned = r["tuned"]
+        change = r["record_tuned"] / r["training"] - 1.0
+        print(f"| {r['estimator']} | {r['record']} | {r['training']:.4f} | "
+              f"{r['record_tuned']:.4f} | {100 * change:+.1f} % | {_short(tuned)} | "
+              f"{tuned['n_evaluations']} | {'; '.join(tuned['on_bound']) or 'interior'} |",
+              flush=True)
+        for w in r["warnings"]:
+            print(f"  warning: {w}")
     print("\ngplfm: the training fit, the capped record fit and the maximum without the cap")
     print("| record | training fit | record fit (capped) | log L | uncapped maximum | log L "
           "| evaluations |")
@@ -139,9 +181,7 @@ def main(argv=None) -> int:
           f"at {1 / sensor.dt:g} Hz (best of {REPEATS}; budget {BUDGET_S} s)")
     print("| estimator | estimate, training (s) | estimate, record (s) | added (s) | within |")
     print("|---|---|---|---|---|")
-    for name in NAMES:
-        t_train = _best(lambda n=name: fitted[n, "training"].estimate(acc, f0))
-        t_rec = _best(lambda n=name: fitted[n, "record"].estimate(acc, f0))
+    for name, (t_train, t_rec) in _added_time(acc, f0, fitted).items():
         added = t_rec - t_train
         print(f"| {name} | {t_train:.3f} | {t_rec:.3f} | {added:.3f} | "
               f"{'yes' if added <= BUDGET_S else 'NO'} |", flush=True)

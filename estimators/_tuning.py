@@ -26,7 +26,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
+from scipy import linalg, optimize
 
 from ._validate import InputError
 
@@ -189,8 +189,12 @@ def maximise(loglik: Callable[[dict], float], start: dict, bounds: dict, *,
         if seen["n"] >= max_evaluations:
             raise _Budget
         seen["n"] += 1
-        try:  # a refused design (ValueError) is a point outside the model's domain
-            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        # a refused design (ValueError) is a point outside the model's domain; trial points
+        # far out may warn on the way there (the design checks its own result)
+        try:
+            with np.errstate(invalid="ignore", divide="ignore", over="ignore"), \
+                    warnings.catch_warnings():
+                warnings.simplefilter("ignore", linalg.LinAlgWarning)
                 value = -loglik(dict(zip(names, np.exp(theta), strict=True)))
         except ValueError:
             value = 1e300

@@ -99,7 +99,7 @@ record tuning 0.332 / 0.115 / 0.084 / 0.085 / 0.062 against 0.352 / 0.112 /
 interior), 2 % worse at 150 km/h, better elsewhere; on eight more draws of
 the synthetic records between 10 % better and 1 % worse; but on one other
 0.3-5 Hz draw the 1 s segment's lower intensity (22 N/sqrt(s)) made the
-filter lag, 0.081 against 0.042. It adds 0.21 s to a 20 s record, which
+filter lag, 0.081 against 0.042. It adds 0.09-0.21 s to a 20 s record, which
 the robustness study's budget does not hold. Record tuning stays an option.
 
 Measured on the EN 50318 replay (``benchmarks/scenarios.py``, 250 / 300

@@ -48,7 +48,7 @@ for the measurements on the tuning records.
 on the first 8 s of the record) is within 2 % of it on the EN 50318 replay
 at 50 and 150 km/h and on 20 s synthetic 0.5-20 Hz and 0.3-5 Hz records and
 24 % better at 300 km/h (0.0032 against 0.0042; ``force_rw_std`` 197
-N/sqrt(s)), measured with ``benchmarks/bench_tuning.py``; it adds 0.25 s to
+N/sqrt(s)), measured with ``benchmarks/bench_tuning.py``; it adds 0.14-0.25 s to
 a 20 s record, which the robustness study (thousands of records in a
 5-minute budget) cannot afford, so the default stays.
 

@@ -96,7 +96,8 @@ and the uncapped maximum alike), so the surface is sane; the likelihood is
 simply not the score: accelerations weigh the force by what the pantograph
 passes to them (high frequencies), the NRMSE by its own power (low
 frequencies), and the slow wander the Matérn prior causes is invisible to
-the likelihood. Record tuning adds 0.30 s to a 20 s record at 1 kHz.
+the likelihood. Record tuning adds 0.18-0.30 s to a 20 s record at 1 kHz
+(two runs on a shared 2-core machine).
 
 Assumptions
 -----------
