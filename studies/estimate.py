@@ -24,9 +24,13 @@ of the preceding record as a warm-up that is discarded. Offline estimators
 (the smoothers ``akf-rts``, ``gplfm``) also need the future: their chunks get
 ``offline_overlap_s`` seconds (default 60 s) on both sides, since the backward
 pass starts from an unknown end in the same way. Memory is bounded by one
-chunk: an estimator's ``estimate`` holds about 0.2-2.2 kB per sample (states,
-gains, covariances; the most, ``akf``, ~2.2 kB), so a 180 s chunk needs at
-most ~0.4 GB instead of ~8 GB for a whole hour (offline: 240 s, ~0.35 GB).
+call: an estimator's ``estimate`` holds about 0.04-2.2 kB per sample (states,
+gains, covariances; the most, ``akf``, ~2.2 kB; the smoothers ~1.4 kB, far
+more than the ``n × states × 8`` bytes of their smoothed states alone), so an
+online call of 150 s (120 s chunk + 30 s warm-up) needs at most ~0.33 GB and
+an offline one of 240 s ~0.34 GB, instead of ~8 GB and ~5 GB for a whole
+hour. The outputs themselves (8 bytes per sample per force or variance
+column) are kept whole.
 Accuracy of the joins: the built-in online estimators' slowest modes are the
 0.05 Hz drift corners, which forget a wrong start as ``exp(-2π 0.05 t)``; with
 30 s of warm-up the chunked force equals the one-shot force to ~0.02 N. The
