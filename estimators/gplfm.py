@@ -121,6 +121,11 @@ Known failure modes
   differs (another speed, another catenary) makes the prior wrong.
   ``tuning="record"`` fits the record itself, but by the likelihood of its
   accelerations, which can prefer a prior that scores worse (see Defaults).
+  Neither tuning closes the gap to ``akf-rts`` on a flat 0.5-20 Hz force
+  (20 s synthetic draws: 0.050 / 0.069 against 0.016 / 0.022): the error is
+  all below 0.5 Hz (1.23 of 1.23 N RMS, 1.63 of 1.64 N), the slow wander
+  above, which the accelerations, and so the likelihood, cannot see; a
+  prior with less power below the band would.
 - Model errors, head mass above all, bias the force above the head-suspension
   resonance one for one.
 """
