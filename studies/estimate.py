@@ -367,6 +367,15 @@ def write_force_csv(fh, t: np.ndarray, runs: list[EstimatorRun]) -> None:
     Forces with 17 significant digits (``%.17g``: every float64 reads back
     exactly), time with 15; ``np.savetxt`` per block is ~4x faster than
     ``DataFrame.to_csv`` and never copies the whole table.
+
+    Parameters
+    ----------
+    fh : text file
+        Open for writing.
+    t : ndarray, shape (n,)
+        Sample times (s).
+    runs : list of EstimatorRun
+        The estimates, columns in this order.
     """
     cols = force_columns(runs)
     fh.write(",".join(["t_s"] + [name for name, _ in cols]) + "\n")
@@ -381,6 +390,20 @@ def statistics_table(runs: list[EstimatorRun], job: Job):
     """``statistics.csv`` as a DataFrame: EN 50317 statistics of each estimate.
 
     Numbers only (no timings), so the same inputs give the same file.
+
+    Parameters
+    ----------
+    runs : list of EstimatorRun
+        The estimates.
+    job : Job
+        Gives the sample time, the window and the prior.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per estimator: ``mean_N``, ``std_N``, ``stat_max_N``,
+        ``stat_min_N``, ``max_N``, ``min_N``, ``kurtosis``,
+        ``loss_of_contact_pct``, the window and ``prior_force_N``.
     """
     import pandas as pd
 
@@ -573,6 +596,18 @@ def disagreement(filtered: np.ndarray, window: np.ndarray) -> tuple[np.ndarray, 
     methods built on different assumptions that agree to a few N are more
     credible than one alone. Computed pair by pair on 1-D copies, so a long
     record never needs a second ``(n, k)`` array.
+
+    Parameters
+    ----------
+    filtered : ndarray, shape (n, k)
+        Low-passed estimates, one column each (:func:`filtered_forces`).
+    window : ndarray of bool, shape (n,)
+        Samples compared.
+
+    Returns
+    -------
+    rms, corr : ndarray, shape (k, k)
+        Dynamic RMS difference (N) and Pearson correlation of each pair.
     """
     k = filtered.shape[1]
     sd = np.array([_centred(filtered, window, j).std() for j in range(k)])
@@ -594,6 +629,15 @@ def across(filtered: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     Accumulated column by column (1-D temporaries only); the σ is the
     population one, ``sqrt(mean(x²) - mean(x)²)``, clipped at 0.
+
+    Parameters
+    ----------
+    filtered : ndarray, shape (n, k)
+        Low-passed estimates, one column each.
+
+    Returns
+    -------
+    lo, hi, sd : ndarray, shape (n,)
     """
     lo, hi = filtered[:, 0].copy(), filtered[:, 0].copy()
     s1, s2 = filtered[:, 0].copy(), filtered[:, 0] ** 2
