@@ -197,6 +197,7 @@ def _speed(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``pantobench`` argument parser with every subcommand."""
     parser = argparse.ArgumentParser(prog="pantobench", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -245,6 +246,19 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one ``pantobench`` command.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments without the program name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 2 for bad input (one line on stderr), 1
+        for ``validate`` outside its bands, 130 when interrupted.
+    """
     import warnings
 
     warnings.formatwarning = _one_line_warning
