@@ -14,7 +14,8 @@ Rows (``benchmarks/run.py`` format):
   and the time to prepare the shared context (coupled runs + fits).
 * ``studies/per-estimator``: median seconds per draw of each estimator
   (estimate + score), at 50 and 300 km/h.
-* ``studies/scaling``: the quick study's tasks (context prepared once) run on
+* ``studies/scaling``: the quick study's cells with 6 draws in tasks of one
+  (78 tasks, context prepared once) run on
   an embedded LocalCluster of 1 and of 2 workers, cluster start-up excluded,
   scatter included; the speed-up is the ratio (target >= 1.7 on 2 cores),
   with the workers' CPU share (their CPU seconds over workers x wall) to tell
@@ -111,7 +112,9 @@ def _machine_ceiling(rows) -> None:
 def _scaling(rows) -> None:
     from studies import config, runner
 
-    cfg = config.with_seed(config.load("robustness", quick=True), SEED)
+    # the quick cells with 6 draws in tasks of one: 78 tasks, enough to balance 2 workers
+    cfg = config.with_seed(config.replace(config.load("robustness", quick=True), runs=6,
+                                          batch_draws=1), SEED)
     classes = runner._classes(cfg)
     t0 = time.perf_counter()
     ctx = runner.prepare(cfg, SEED, runner.SerialExecutor(), classes)
@@ -132,11 +135,11 @@ def _scaling(rows) -> None:
                              "", "worker CPU s / (workers x wall): < 1 = waiting for a "
                              "core (machine shared) or idle at the tail"))
             if n == 1:
-                rows.append(_row("overhead", "tasks_in_quick_study", len(results), "tasks"))
+                rows.append(_row("scaling", "tasks", len(results), "tasks"))
         finally:
             ex.close()
         rows.append(_row("scaling", f"tasks_wall_{n}_worker", walls[n], "s",
-                         "quick study's tasks, scatter included, start-up excluded"))
+                         "quick cells x 6 draws, scatter included, start-up excluded"))
     rows.append(_row("scaling", "speedup_1_to_2", walls[1] / walls[2], "x", "target >= 1.7"))
     _machine_ceiling(rows)
     _overhead(rows, ctx)
