@@ -131,20 +131,17 @@ class DaskExecutor:
     def check_shippable(self, classes) -> None:
         """Refuse runtime-registered estimator classes the workers cannot load.
 
-        Classes from ``__main__`` travel by value (cloudpickle); classes of
-        other modules are pickled by value too (their module is registered
-        with ``cloudpickle.register_pickle_by_value``), then a probe builds
-        each one on a worker.
+        Distributed pickles by reference and falls back to cloudpickle (by
+        value) for anything defined in ``__main__``: a class from a script
+        or notebook travels with the context, a class from another module
+        needs that module importable on the workers (a LocalCluster inherits
+        ``sys.path``). A probe ships each class the way the context ships it
+        (nested in a container) and builds one on a worker.
         """
-        import cloudpickle
-
         for name, cls in classes.items():
-            module = sys.modules.get(cls.__module__)
-            if module is not None and cls.__module__ != "__main__":
-                cloudpickle.register_pickle_by_value(module)
             try:
-                self.client.submit(_probe, cls, pure=False).result(timeout=60)
-            except Exception as exc:
+                self.client.submit(_probe, [cls], pure=False).result(timeout=60)
+            except Exception as exc:  # whatever the worker raised: the class does not travel
                 raise InputError(
                     f"estimator {name!r} (registered at runtime from {cls.__module__}) cannot "
                     f"be shipped to the Dask workers ({type(exc).__name__}: "
@@ -158,8 +155,8 @@ class DaskExecutor:
             self.cluster.close()
 
 
-def _probe(cls) -> str:
-    return repr(cls())
+def _probe(classes) -> str:
+    return repr(classes[0]())
 
 
 def executor(backend: Backend):

@@ -182,7 +182,7 @@ def test_replay_memo_equals_plant_replay():
 
 def test_serial_and_two_workers_bit_identical(serial, tiny, tmp_path):
     """Scores do not depend on where tasks ran; the runtime-registered test
-    estimator reaches the workers (by value)."""
+    estimators reach the workers (their module is importable there)."""
     dask = _run(tiny, tmp_path / "dask", "--workers", "2")
     cols = [c for c in SCORE_COLUMNS if c != "wall_s"]
     pd.testing.assert_frame_equal(serial.scores()[cols], dask.scores()[cols], check_exact=True)
@@ -199,3 +199,49 @@ def test_plan_batches_every_draw_once():
     for (_, u), draws in cells.items():
         assert sorted(draws) == sorted(cfg.draws(u))
     assert len({s.key for s in specs}) == len(specs)
+
+
+def test_running_scheduler_address_same_numbers(serial, tiny, tmp_path):
+    """--scheduler ADDRESS: a cluster that outlives the study gives the same scores."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        remote = _run(tiny, tmp_path / "remote", "--scheduler", cluster.scheduler_address)
+        assert cluster.scheduler.workers  # the cluster is still up: the study only disconnected
+    cols = [c for c in SCORE_COLUMNS if c != "wall_s"]
+    pd.testing.assert_frame_equal(serial.scores()[cols], remote.scores()[cols], check_exact=True)
+
+
+class DriverOnly(Flaky):
+    """Test estimator that cannot be built on a worker (stands in for a class whose
+    module or dependency only the driver has).
+
+    Parameters
+    ----------
+    mode : str
+        As :class:`Flaky`.
+    """
+
+    def __init__(self, mode="prior"):
+        import multiprocessing
+
+        if multiprocessing.parent_process() is not None:  # a spawned Dask worker
+            raise ImportError("needs a library only the driver has")
+        super().__init__(mode)
+
+
+if "test-driver-only" not in estimators.names():
+    estimators.register("test-driver-only", DriverOnly)
+
+
+def test_runtime_estimator_the_workers_cannot_load_is_refused(tmp_path, capsys):
+    path = tmp_path / "c.toml"
+    path.write_text('kind = "robustness"\nestimators = ["test-driver-only"]\n'
+                    "[scenario]\nspeeds_kmh = [300]\n", encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["study", "c", "--config", str(path), "--workers", "1", "--quiet",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot be shipped to the Dask workers" in err[0], err
+    assert not out.exists()
