@@ -437,16 +437,7 @@ def _finish(store: Store, cfg, out_dir: Path, t0: float, skipped: int, ran: int)
 
 
 def export(out_dir: Path, store: Store) -> dict:
-    """The report from the store: :func:`studies.report.export` (CSV-only fallback)."""
-    try:
-        from . import report
-    except ImportError:
-        report = None
-    fn = getattr(report, "export", None)
-    if fn is not None:
-        return fn(out_dir, store)
-    from plant._io import atomic_write
+    """The CSVs and the HTML report from the store (:func:`studies.report.export`)."""
+    from .report import export as report_export
 
-    path = atomic_write(Path(out_dir) / "scores.csv",
-                        lambda fh: store.scores().to_csv(fh, index=False), mode="w")
-    return {"scores.csv": path}
+    return report_export(Path(out_dir), store)
