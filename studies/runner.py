@@ -137,6 +137,16 @@ class DaskExecutor:
         needs that module importable on the workers (a LocalCluster inherits
         ``sys.path``). A probe ships each class the way the context ships it
         (nested in a container) and builds one on a worker.
+
+        Parameters
+        ----------
+        classes : dict
+            Registry name -> class, for the estimators registered at runtime.
+
+        Raises
+        ------
+        plant._validate.InputError
+            Naming the first class a worker cannot build.
         """
         for name, cls in classes.items():
             try:
@@ -169,6 +179,16 @@ def plan(cfg: _config.StudyConfig) -> list[TaskSpec]:
     """The study's tasks: batches of ``batch_draws`` draws per (speed, level) cell.
 
     Slow (low-speed, long-record) cells come first so a cluster finishes together.
+
+    Parameters
+    ----------
+    cfg : studies.config.StudyConfig
+        The resolved study.
+
+    Returns
+    -------
+    list of TaskSpec
+        Every draw of every cell exactly once; keys are unique.
     """
     specs = []
     for speed in sorted(cfg.speeds_kmh):
@@ -216,7 +236,22 @@ def _fit_key(cls, dt: float, sensor) -> tuple:
 
 
 def fit_specs(cfg, classes) -> tuple[list[FitSpec], dict]:
-    """Distinct fits and the map ``(case label, estimator label) -> fit spec``."""
+    """Distinct fits and the map ``(case label, estimator label) -> fit spec``.
+
+    Parameters
+    ----------
+    cfg : studies.config.StudyConfig
+        The resolved study.
+    classes : dict
+        Estimator label -> class.
+
+    Returns
+    -------
+    specs : list of FitSpec
+        One per distinct (estimator, dt, told, declared sensor where it matters).
+    mapping : dict
+        ``(case label, estimator label)`` -> its FitSpec.
+    """
     unique: dict = {}
     mapping = {}
     for case in cfg.cases:
