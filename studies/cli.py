@@ -238,6 +238,9 @@ def build_parser() -> argparse.ArgumentParser:
     est_sub.add_parser("list", help="list registered estimators").set_defaults(
         func=_cmd_estimators_list)
     _add_study(sub)
+    from .estimate import add_parser as add_estimate
+
+    add_estimate(sub)
     return parser
 
 
