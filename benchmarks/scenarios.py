@@ -72,8 +72,9 @@ def main(argv=None) -> int:
     parser.add_argument("--pantograph", default="seed", help="estimation pantograph preset")
     parser.add_argument("--csv", help="also write the rows to this CSV file")
     args = parser.parse_args(argv)
-    import estimators
     import pandas as pd
+
+    import estimators
 
     names = estimators.names() if args.estimators == "all" else args.estimators.split(",")
     speeds = [float(v) for v in args.speeds.split(",")]

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg, optimize
 
-from ._validate import InputError
+from plant.validate import InputError
 
 #: Values of ``tuning`` that are strings.
 MODES = ("training", "record")

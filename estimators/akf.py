@@ -142,10 +142,10 @@ from __future__ import annotations
 import numpy as np
 
 from plant import Pantograph
+from plant import validate as check
 from plant.sensors import Accelerometer
 
 from . import _kalman, _tuning
-from . import _validate as check
 from ._kalman_model import AugmentedModel, augmented_model
 from .base import Estimate, ForceEstimator, NotFittedError, TrainingData, check_accelerations
 
@@ -329,7 +329,7 @@ class AugmentedKalmanFilter(ForceEstimator):
         q = check.positive("force_rw_std", self.force_rw_std)
         if self.acc_noise_std is not None:
             check.positive("acc_noise_std", self.acc_noise_std)
-        check.option("method", self.method, METHODS)
+        check.choice("method", self.method, METHODS)
         tuning = _tuning.check_tuning(self.tuning, HYPERPARAMETERS)
         _tuning.check_segment(self.tuning_segment_s)
         if self.dummy_std is None:
@@ -411,7 +411,7 @@ class AugmentedKalmanFilter(ForceEstimator):
                                    force_rw_std=p["force_rw_std"], dummy_std=p["dummy_std"])
         z = np.column_stack([acc, np.zeros(acc.shape[0])])
         i, n = aug.force_index, aug.n_plant
-        if check.option("method", self.method, METHODS) == "fast":
+        if check.choice("method", self.method, METHODS) == "fast":
             if self._smoother:
                 x, var = ss.smooth(z, index=i)
             else:

@@ -27,9 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from plant import Pantograph
+from plant import validate as check
 from plant.sensors import Accelerometer
-
-from . import _validate as check
 
 #: Capability tags and their meaning; every estimator class overrides some.
 TAG_DEFAULTS: dict[str, object] = {

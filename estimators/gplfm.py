@@ -136,10 +136,10 @@ import numpy as np
 from scipy import optimize
 
 from plant import Pantograph
+from plant import validate as check
 from plant.sensors import Accelerometer
 
 from . import _kalman, _tuning
-from . import _validate as check
 from ._kalman_model import AugmentedModel, augmented_model
 from .akf import METHODS
 from .base import Estimate, ForceEstimator, NotFittedError, TrainingData, check_accelerations
@@ -331,7 +331,7 @@ class GaussianProcessLatentForce(ForceEstimator):
             raise ValueError(f"nu must be 1.5 or 2.5, got {self.nu!r}")
         if self.acc_noise_std is not None:
             check.positive("acc_noise_std", self.acc_noise_std)
-        check.option("method", self.method, METHODS)
+        check.choice("method", self.method, METHODS)
         check.integer("training_seed", self.training_seed, 0)
         fixed_l = None if self.length_scale is None else check.positive("length_scale",
                                                                         self.length_scale)
@@ -459,7 +459,7 @@ class GaussianProcessLatentForce(ForceEstimator):
             aug, ss = self._design(self.model_, self.dt_, p["length_scale"], p["force_std"],
                                    sensor=self.sensor_)
         i, n = aug.force_index, aug.n_plant
-        if check.option("method", self.method, METHODS) == "fast":
+        if check.choice("method", self.method, METHODS) == "fast":
             x, var = ss.smooth(acc, index=i)
         else:
             _, _, x, p = ss.reference(acc, smoother=True)

@@ -123,9 +123,9 @@ import numpy as np
 from scipy import signal
 
 from plant import Pantograph
+from plant import validate as check
 from plant.sensors import Accelerometer
 
-from . import _validate as check
 from .base import Estimate, ForceEstimator, TrainingData
 
 

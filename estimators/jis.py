@@ -112,9 +112,9 @@ import numpy as np
 from scipy.linalg import expm
 
 from plant import Pantograph
+from plant import validate as check
 from plant.sensors import Accelerometer
 
-from . import _validate as check
 from ._decoupling import (
     BUTTERWORTH_DAMPING,
     decoupled_system,

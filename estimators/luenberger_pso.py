@@ -176,10 +176,10 @@ from __future__ import annotations
 import numpy as np
 
 from plant import Pantograph
+from plant import validate as check
 from plant.sensors import Accelerometer
 
 from . import _pso
-from . import _validate as check
 from ._lag import compensate, lead_alpha
 from ._lti import LinearFilter, check_poles, force_readout, place_observer
 from .base import Estimate, ForceEstimator, TrainingData

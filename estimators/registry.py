@@ -10,7 +10,7 @@ from __future__ import annotations
 import importlib
 from importlib.metadata import entry_points
 
-from plant._validate import choice
+from plant.validate import choice
 
 from .base import ForceEstimator
 

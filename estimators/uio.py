@@ -134,9 +134,9 @@ from __future__ import annotations
 import numpy as np
 
 from plant import Pantograph
+from plant import validate as check
 from plant.sensors import Accelerometer
 
-from . import _validate as check
 from ._decoupling import (
     BUTTERWORTH_DAMPING,
     decoupled_system,

@@ -19,7 +19,7 @@ cycles; ``tests/test_plant_structure.py`` checks it):
   coupled, optionally switched on mid-run);
 * ``statistics`` - EN 50317 figures of a force; ``validation`` - the EN 50318
   reference case (``pantobench validate en50318``);
-* ``_validate`` (input checks, ``InputError``), ``_io`` (atomic writes).
+* ``validate`` (input checks for every layer, ``InputError``), ``_io`` (atomic writes).
 """
 
 from .catenary import Catenary, Wire

@@ -45,10 +45,10 @@ from functools import cached_property
 
 import numpy as np
 
-from . import _validate as check
-from ._validate import InputError
+from . import validate as check
 from .mesh import Mesh
 from .statics import GRAVITY, StaticState
+from .validate import InputError
 
 # re-exported: the FE model moved to plant/mesh.py, plant/beam.py and plant/statics.py
 __all__ = ["GRAVITY", "PRESETS", "Catenary", "Mesh", "StaticState", "Wire"]
@@ -126,14 +126,14 @@ class Catenary:
     def __post_init__(self):
         if int(self.n_spans) != self.n_spans or self.n_spans < 3:
             raise InputError(f"n_spans must be an integer >= 3, got {self.n_spans!r}")
-        check.positive("span", self.span)
-        check.positive("encumbrance", self.encumbrance)
+        check.positive_array("span", self.span)
+        check.positive_array("encumbrance", self.encumbrance)
         for wname in ("contact_wire", "messenger"):
             w = getattr(self, wname)
-            check.positive(f"{wname}.tension", w.tension)
-            check.positive(f"{wname}.mass_per_length", w.mass_per_length)
-            check.non_negative(f"{wname}.bending_stiffness", w.bending_stiffness)
-        d = check.finite("droppers", self.droppers)
+            check.positive_array(f"{wname}.tension", w.tension)
+            check.positive_array(f"{wname}.mass_per_length", w.mass_per_length)
+            check.non_negative_array(f"{wname}.bending_stiffness", w.bending_stiffness)
+        d = check.finite_array("droppers", self.droppers)
         if d.ndim != 1 or d.size == 0:
             raise InputError(f"droppers must list at least one position, got {self.droppers!r}")
         bad = (d <= 0) | (d >= self.span)
@@ -142,13 +142,13 @@ class Catenary:
                              f"(0, {self.span!r}) m")
         if np.any(np.diff(np.sort(d)) <= 0):
             raise InputError(f"dropper positions must be distinct, got {self.droppers!r}")
-        check.positive("dropper_stiffness", self.dropper_stiffness)
+        check.positive_array("dropper_stiffness", self.dropper_stiffness)
         for name in ("clamp_mass_cw", "clamp_mass_mw", "steady_arm_mass",
                      "steady_arm_stiffness", "rayleigh_alpha", "rayleigh_beta"):
-            check.non_negative(name, getattr(self, name))
-        check.finite("presag", self.presag)
-        check.positive("contact_stiffness", self.contact_stiffness)
-        check.positive("element_length", self.element_length)
+            check.non_negative_array(name, getattr(self, name))
+        check.finite_array("presag", self.presag)
+        check.positive_array("contact_stiffness", self.contact_stiffness)
+        check.positive_array("element_length", self.element_length)
         if self.element_length > min(np.diff(np.concatenate([[0.0], np.sort(d), [self.span]]))):
             raise InputError(f"element_length {self.element_length!r} m is longer than the "
                              "shortest dropper interval")
@@ -247,7 +247,7 @@ class Catenary:
         """
         import warnings
 
-        v = float(check.positive("speed", speed_kmh)) / 3.6
+        v = float(check.positive_array("speed", speed_kmh)) / 3.6
         c = self.wave_speed
         if v >= c:
             raise InputError(f"speed {speed_kmh!r} km/h is at or above the contact-wire wave "

@@ -26,8 +26,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from . import _validate as check
-from ._validate import InputError
+from . import validate as check
 from .catenary import Catenary
 from .fe import FESolver
 from .modal import ModalSolver
@@ -35,6 +34,7 @@ from .newmark import BETA, GAMMA, MAX_DT, Newmark
 from .pantograph import Pantograph
 from .record import RunRecord
 from .solver import CatenarySolver, locate, locate_all
+from .validate import InputError
 
 # re-exported: other layers and older code import these from here
 __all__ = ["BETA", "GAMMA", "MAX_DT", "CatenarySolver", "FESolver", "ModalSolver", "Newmark",
@@ -179,7 +179,7 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
     check.choice("catenary model", model, ("modal", "fe"))
     check.choice("kernel", kernel, ("compiled", "python"))
     v = catenary.check_speed(speed_kmh)
-    dt = float(check.positive("dt", dt))
+    dt = float(check.positive_array("dt", dt))
     if dt > MAX_DT:
         raise InputError(f"dt {dt!r} s is too large for the integrator (max {MAX_DT} s)")
     h_min = float(np.min(np.diff(catenary.mesh.x)))
@@ -188,12 +188,12 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
                          f"({v * dt:.3g} m > {h_min:.3g} m) per step")
     span, length = catenary.span, catenary.length
     window = _default_window(catenary) if window is None else window
-    window = tuple(float(w) for w in check.finite("window", window).ravel())
+    window = tuple(float(w) for w in check.finite_array("window", window).ravel())
     if len(window) != 2 or not 0 < window[0] < window[1] < length:
         raise InputError(f"window must be (start, stop) inside (0, {length!r}) m, got {window!r}")
-    x0 = None if x_start is None else float(check.finite("x_start", x_start))
+    x0 = None if x_start is None else float(check.finite_array("x_start", x_start))
     x1 = (min(window[1] + span, length - span / 2) if x_end is None
-          else float(check.finite("x_end", x_end)))
+          else float(check.finite_array("x_end", x_end)))
     if x0 is not None:
         if not (0 < x0 < x1 < length):
             raise InputError(f"run from x_start {x0!r} m to x_end {x1!r} m must lie inside "
@@ -206,7 +206,7 @@ def run(catenary: Catenary, pantograph: Pantograph, speed_kmh: float, *, model: 
     if x1 < window[1]:
         raise InputError(f"x_end {x1!r} m must not end the run before the end of the report "
                          f"window ({window[0]:g}-{window[1]:g} m)")
-    modal_fmax = float(check.positive("modal_fmax", modal_fmax))
+    modal_fmax = float(check.positive_array("modal_fmax", modal_fmax))
     nm = Newmark(dt)
     cat: CatenarySolver = (FESolver(catenary, nm) if model == "fe"
                            else ModalSolver(catenary, nm, fmax=modal_fmax))

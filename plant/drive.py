@@ -16,13 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _validate as check
-from ._validate import InputError
+from . import validate as check
 from .catenary import Catenary
 from .coupled import run
 from .pantograph import Pantograph
 from .record import RunRecord
 from .sensors import Accelerometer
+from .validate import InputError
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ def _scalar(name: str, value, unit: str) -> float:
         raise InputError(f"{name} must be a number in {unit}, got {value!r}") from None
     if arr.ndim != 0:
         raise InputError(f"{name} must be a scalar in {unit}, got {value!r}")
-    return float(check.finite(name, arr))
+    return float(check.finite_array(name, arr))
 
 
 def _start_index(record: RunRecord, start, start_position) -> int:

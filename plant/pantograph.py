@@ -29,8 +29,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from . import _validate as check
-from ._validate import InputError
+from . import validate as check
+from .validate import InputError
 
 # name -> (masses, stiffness, damping, static uplift F0, note); bottom (frame) first.
 _PRESETS: dict[str, tuple[tuple, tuple, tuple, float, str]] = {
@@ -93,10 +93,10 @@ class Pantograph:
     note: str = field(default="", compare=False)
 
     def __post_init__(self):
-        m = check.positive("masses", self.masses)
-        k = check.non_negative("stiffness", self.stiffness)
-        c = check.non_negative("damping", self.damping)
-        check.finite("static_force", self.static_force)
+        m = check.positive_array("masses", self.masses)
+        k = check.non_negative_array("stiffness", self.stiffness)
+        c = check.non_negative_array("damping", self.damping)
+        check.finite_array("static_force", self.static_force)
         if m.ndim != 1 or m.size < 2:
             raise InputError(f"masses must list at least 2 masses, got {self.masses!r}")
         if k.shape != m.shape or c.shape != m.shape:
@@ -295,7 +295,7 @@ class Pantograph:
         InputError
             If ``u`` is outside [0, 1) or ``rng`` is missing.
         """
-        u = float(check.non_negative("u", u))
+        u = float(check.non_negative_array("u", u))
         if u >= 1:
             raise InputError(f"u must be < 1 so parameters stay positive, got {u!r}")
         n = self.n
@@ -339,8 +339,8 @@ class Pantograph:
         """
         from scipy.linalg import expm
 
-        dt = float(check.positive("dt", dt))
-        p = check.finite("force", force)
+        dt = float(check.positive_array("dt", dt))
+        p = check.finite_array("force", force)
         if p.ndim != 1:
             raise InputError(f"force must be one-dimensional, got shape {p.shape}")
         p = p - self.static_force

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_write
-from ._validate import InputError
+from .validate import InputError
 
 
 @dataclass(frozen=True)

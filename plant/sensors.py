@@ -45,8 +45,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from . import _validate as check
-from ._validate import InputError
+from . import validate as check
+from .validate import InputError
 
 #: Default anti-alias cutoff as a fraction of the sample rate (half the Nyquist rate).
 AA_CUTOFF_FRACTION = 0.25
@@ -168,7 +168,7 @@ class Accelerometer:
     quantisation: float | None = None
 
     def __post_init__(self):
-        rate = float(check.positive("rate_hz", self.rate_hz))
+        rate = float(check.positive_array("rate_hz", self.rate_hz))
         object.__setattr__(self, "rate_hz", rate)
         order = self.aa_order
         if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or not (
@@ -177,22 +177,23 @@ class Accelerometer:
             raise InputError(f"aa_order must be an integer in 0..12, got {order!r}")
         object.__setattr__(self, "aa_order", int(order))
         if self.aa_cutoff_hz is not None:
-            fc = float(check.positive("aa_cutoff_hz", self.aa_cutoff_hz))
+            fc = float(check.positive_array("aa_cutoff_hz", self.aa_cutoff_hz))
             if fc >= rate / 2:
                 raise InputError(
                     f"aa_cutoff_hz must be below the Nyquist rate {rate / 2:g} Hz, got {fc!r}"
                 )
             object.__setattr__(self, "aa_cutoff_hz", fc)
         object.__setattr__(
-            self, "noise_rms", _scalar_or_channels("noise_rms", self.noise_rms, check.non_negative)
+            self, "noise_rms",
+            _scalar_or_channels("noise_rms", self.noise_rms, check.non_negative_array),
         )
-        object.__setattr__(self, "bias", _scalar_or_channels("bias", self.bias, check.finite))
-        walk = check.non_negative("bias_walk", self.bias_walk)
+        object.__setattr__(self, "bias", _scalar_or_channels("bias", self.bias, check.finite_array))
+        walk = check.non_negative_array("bias_walk", self.bias_walk)
         if walk.ndim != 0:
             raise InputError(f"bias_walk must be a scalar, got {self.bias_walk!r}")
         object.__setattr__(self, "bias_walk", float(walk))
         if self.quantisation is not None:
-            q = check.positive("quantisation", self.quantisation)
+            q = check.positive_array("quantisation", self.quantisation)
             if q.ndim != 0:
                 raise InputError(
                     f"quantisation must be a scalar or None, got {self.quantisation!r}"
@@ -241,7 +242,7 @@ class Accelerometer:
         ndarray of int
             ``0, r, 2r, ...`` with ``r = truth rate / rate_hz``.
         """
-        t = check.finite("t", t)
+        t = check.finite_array("t", t)
         return np.arange(0, t.size, self._ratio(t)[0])
 
     def _ratio(self, t: np.ndarray) -> tuple[int, float]:
@@ -351,7 +352,7 @@ class Accelerometer:
             The sample instants and ``x`` at them (same as
             ``SensorRecord.pick``).
         """
-        t = check.finite("t", t)
+        t = check.finite_array("t", t)
         x = np.asarray(x)
         if x.ndim == 0 or x.shape[0] != t.size:
             raise InputError(f"x must have {t.size} samples like t, got shape {x.shape}")
@@ -361,8 +362,8 @@ class Accelerometer:
 
 def _check_record(t, acc) -> tuple[np.ndarray, np.ndarray]:
     """A truth record: finite ``t`` (n,) and ``acc`` (n,) or (n, k)."""
-    t = check.finite("t", t)
-    acc = check.finite("acc", acc)
+    t = check.finite_array("t", t)
+    acc = check.finite_array("acc", acc)
     if acc.ndim not in (1, 2) or acc.shape[0] != t.size:
         raise InputError(f"acc must have shape ({t.size},) or ({t.size}, k) like t, "
                          f"got {acc.shape}")

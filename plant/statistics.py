@@ -46,7 +46,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy import signal
 
-from . import _validate as check
+from . import validate as check
 
 #: EN 50317/50367 evaluation band upper limit (Hz).
 DEFAULT_CUTOFF_HZ = 20.0
@@ -62,14 +62,14 @@ ZERO_SIGMA_RTOL = 1e-10
 
 # ----------------------------------------------------------------- helpers
 def _dt(dt) -> float:
-    arr = check.positive("dt", dt)
+    arr = check.positive_array("dt", dt)
     if arr.ndim != 0:
         raise ValueError(f"dt must be a scalar, got {dt!r}")
     return float(arr)
 
 
 def _signal(name: str, x) -> np.ndarray:
-    arr = check.finite(name, x)
+    arr = check.finite_array(name, x)
     if arr.ndim != 1:
         raise ValueError(f"{name} must be 1-D, got shape {arr.shape}")
     if arr.size < 2:
@@ -153,10 +153,10 @@ def lowpass(x, dt, cutoff_hz: float = DEFAULT_CUTOFF_HZ) -> np.ndarray:
         Filtered signal, same shape as ``x``.
     """
     dt = _dt(dt)
-    x = check.finite("x", x)
+    x = check.finite_array("x", x)
     if x.ndim not in (1, 2):
         raise ValueError(f"x must be 1-D or 2-D, got shape {x.shape}")
-    fc = float(check.positive("cutoff_hz", cutoff_hz))
+    fc = float(check.positive_array("cutoff_hz", cutoff_hz))
     nyq = 0.5 / dt
     if fc >= nyq:
         raise ValueError(f"cutoff_hz must be below the Nyquist rate {nyq:g} Hz, got {fc!r}")
@@ -178,7 +178,7 @@ def bandpass(x, dt, band: tuple[float, float]) -> np.ndarray:
         -6 dB after the two passes.
     """
     dt = _dt(dt)
-    x = check.finite("x", x)
+    x = check.finite_array("x", x)
     lo, hi = _band(band, dt)
     sos = signal.butter(FILTER_ORDER, [lo, hi], btype="band", fs=1.0 / dt, output="sos")
     return _filtfilt(sos, x, f"{lo:g}-{hi:g} Hz band-pass", lo, dt)
@@ -220,14 +220,14 @@ def window_mask(n: int, dt: float, *, start: float | None = None, stop: float | 
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n must be a positive integer, got {n!r}")
     dt = _dt(dt)
-    t0 = float(check.finite("t0", t0))
+    t0 = float(check.finite_array("t0", t0))
     t = t0 + dt * np.arange(n)
     eps = 1e-9 * dt
     mask = np.ones(n, dtype=bool)
     if start is not None:
-        mask &= t >= float(check.finite("start", start)) - eps
+        mask &= t >= float(check.finite_array("start", start)) - eps
     if stop is not None:
-        mask &= t < float(check.finite("stop", stop)) - eps
+        mask &= t < float(check.finite_array("stop", stop)) - eps
     if start is not None and stop is not None and not start < stop:
         raise ValueError(f"start must be before stop, got start={start!r}, stop={stop!r}")
     return mask

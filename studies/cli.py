@@ -1,6 +1,6 @@
 """The ``pantobench`` command line: ``validate``, ``simulate``, ``estimators list``, ``study``.
 
-Bad input (:class:`plant._validate.InputError`, and argparse's own usage
+Bad input (:class:`plant.validate.InputError`, and argparse's own usage
 errors) ends with a one-line ``error: ...`` on stderr and exit status 2.
 Any other exception is a bug and keeps its traceback (exit status 1).
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from plant._validate import InputError
+from plant.validate import InputError
 
 
 def _cmd_estimators_list(args) -> int:

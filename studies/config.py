@@ -55,7 +55,7 @@ import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
-from plant._validate import InputError
+from plant.validate import InputError
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 KINDS = ("speeds", "robustness", "sensors")
@@ -238,7 +238,7 @@ def load(name: str, path=None, *, quick: bool = False, runs: int | None = None,
 
     Raises
     ------
-    plant._validate.InputError
+    plant.validate.InputError
         For a missing or malformed file and any invalid value (one line).
     """
     if path is None:
@@ -293,7 +293,7 @@ def _read(path: Path) -> dict:
 
 
 def _choice(what: str, value, options) -> str:
-    from plant._validate import choice
+    from plant.validate import choice
 
     if not isinstance(value, str):
         raise InputError(f"{what} must be a string, got {value!r}")

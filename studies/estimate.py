@@ -15,7 +15,7 @@ pantograph; runs it over the record in overlapping chunks
 * ``index.html``: a self-contained report (:func:`render_report`).
 
 Every input is validated before the output folder is created, so bad input
-(one-line :class:`plant._validate.InputError`) leaves nothing behind.
+(one-line :class:`plant.validate.InputError`) leaves nothing behind.
 
 Chunking. Estimators keep no state between ``estimate`` calls and converge
 from an unknown start, so a long record is cut into chunks of ``chunk_s``
@@ -50,7 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
-from plant._validate import InputError
+from plant.validate import InputError
 
 from . import userfiles
 
@@ -164,7 +164,7 @@ def prior_force(pantograph, force: float | None = None, curve: str | None = None
 def estimator_names(spec: str) -> list[str]:
     """Registered estimator names from ``"a,b"`` or ``"all"`` (unknown names: InputError)."""
     import estimators
-    from plant._validate import choice
+    from plant.validate import choice
 
     if spec.strip() == "all":
         return estimators.names()

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from plant._validate import InputError
+from plant.validate import InputError
 
 from . import config as _config
 from .store import Store, config_hash
@@ -145,7 +145,7 @@ class DaskExecutor:
 
         Raises
         ------
-        plant._validate.InputError
+        plant.validate.InputError
             Naming the first class a worker cannot build.
         """
         for name, cls in classes.items():

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from plant._validate import InputError
+from plant.validate import InputError
 
 FILENAME = "study.sqlite"
 

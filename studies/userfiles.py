@@ -1,7 +1,7 @@
 """A user's own inputs: pantograph and sensor TOML files, acceleration recordings.
 
 Everything here turns a file into a validated plant object or array, or
-raises one one-line :class:`plant._validate.InputError` that names the file
+raises one one-line :class:`plant.validate.InputError` that names the file
 and what is wrong with it (the CLI prints it as ``error: ...``, exit 2).
 
 * :func:`resolve_pantograph` — a preset name or a ``.toml`` file
@@ -36,9 +36,9 @@ from pathlib import Path
 import numpy as np
 
 from plant import Pantograph
-from plant._validate import InputError
 from plant.pantograph import preset_names
 from plant.sensors import Accelerometer
+from plant.validate import InputError
 
 #: Standard gravity (m/s²), the factor of ``g=True`` (``--g``).
 G = 9.80665

@@ -12,7 +12,7 @@ from studies import cli, config
 
 
 def test_input_error_is_one_line_exit_2(capsys, monkeypatch):
-    from plant._validate import InputError
+    from plant.validate import InputError
 
     def bad(args):
         raise InputError("the value is wrong\nsecond line never shown")

@@ -13,8 +13,8 @@ import estimators
 from estimators.scoring import statistics
 from estimators.training import synthetic_training
 from plant import Pantograph
-from plant._validate import InputError
 from plant.sensors import Accelerometer
+from plant.validate import InputError
 from studies import estimate as E
 
 SENSOR_TOML = """

@@ -138,9 +138,9 @@ def test_bad_plant_input_raises_input_error(tmp_path):
     import numpy as np
 
     from plant import Accelerometer, Catenary, Pantograph
-    from plant._validate import InputError
     from plant.coupled import run
     from plant.drive import measure
+    from plant.validate import InputError
 
     cat, pan = Catenary.preset("en50318-2002"), Pantograph.preset("en50318-2mass")
     rec = run(cat, pan, 250, x_start=120.0, x_end=200.0, window=(150.0, 190.0))

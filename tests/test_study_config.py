@@ -7,7 +7,7 @@ import textwrap
 
 import pytest
 
-from plant._validate import InputError
+from plant.validate import InputError
 from studies import config
 from studies.cli import main
 

@@ -8,8 +8,8 @@ import pytest
 
 from estimators.base import datasheet
 from plant import Pantograph
-from plant._validate import InputError
 from plant.sensors import Accelerometer
+from plant.validate import InputError
 from studies import userfiles
 from studies.userfiles import (
     G,
