@@ -359,6 +359,16 @@ def test_sensors_study_shows_the_sensor_section_second(tmp_path):
     assert "background-color: #000000" not in html  # no not-told declared≠real: blank cell
 
 
+def test_sensors_study_with_a_single_estimator(tmp_path):
+    """One label: the sensor-case figure must not divide its dodge by zero."""
+    cases = told_cases("default", "aa=off")
+    store = FakeStore(_sensor_meta(cases),
+                      robustness_scores(levels=(5.0,), cases=cases, draws=3, labels={"akf": True}),
+                      series=series(labels={"akf": True}))
+    html = report.export(tmp_path, store)["index.html"].read_text("utf-8")
+    assert len(_check_pngs(html)) >= 1
+
+
 def test_page_without_example_records_says_why(tmp_path):
     store = FakeStore(meta(), robustness_scores(levels=(10.0,), draws=3))
     html = report.export(tmp_path, store)["index.html"].read_text("utf-8")

@@ -281,7 +281,9 @@ def sensor_cases(table: pd.DataFrame, order: list) -> str | None:
     for ax, told in zip(axes[0], tolds, strict=True):
         sns.pointplot(data=table[table["sensor_told"] == told], x="hardware", y="p95",
                       hue="label", order=order, ax=ax, linestyle="none", marker="o",
-                      dodge=0.3, palette=_palette(table["label"].unique()))
+                      # seaborn divides the dodge by (labels - 1): none for one label
+                      dodge=0.3 if table["label"].nunique() > 1 else False,
+                      palette=_palette(table["label"].unique()))
         ax.set(title="told the sensor" if told else "not told the sensor", xlabel="",
                ylabel="p95 " + _LABEL + " (worst speed)")
         ax.tick_params(axis="x", labelrotation=60, labelsize="small")
