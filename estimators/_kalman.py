@@ -99,5 +99,5 @@ class SteadyStateKalman(KalmanDesign):
         return _kalman_filter.log_likelihood(self, z, x0)
 
     def reference(self, z, x0=None, p0=None, *, smoother: bool = True):
-        """filterpy's loops on this design from ``N(x0, P0)`` (slow; for tests)."""
+        """Run filterpy's loops on this design from ``N(x0, P0)`` (slow; for tests)."""
         return _kalman_reference.reference(self, z, x0, p0, smoother=smoother)

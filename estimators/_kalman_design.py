@@ -66,8 +66,9 @@ def van_loan(a, g, qc, dt: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def stationary_covariance(a, g, qc) -> np.ndarray:
-    """Stationary covariance ``Π`` of the stable model ``x' = a x + g w``:
-    ``a Π + Π a' + g qc g' = 0``.
+    """Stationary covariance ``Π`` of the stable model ``x' = a x + g w``.
+
+    ``Π`` solves the Lyapunov equation ``a Π + Π a' + g qc g' = 0``.
 
     Raises
     ------
@@ -85,9 +86,11 @@ def stationary_covariance(a, g, qc) -> np.ndarray:
 
 @dataclass(frozen=True)
 class KalmanDesign:
-    """Steady-state Kalman filter and RTS smoother of ``x[k+1] = F x[k] + w``,
-    ``z[k] = H x[k] + v``, ``cov(w) = Q``, ``cov(v) = R``, with the prior
-    ``x[0] ~ N(x0, P0)`` of the first sample.
+    """Steady-state Kalman filter and RTS smoother of a linear Gaussian model.
+
+    The model is ``x[k+1] = F x[k] + w``, ``z[k] = H x[k] + v``,
+    ``cov(w) = Q``, ``cov(v) = R``, with the prior ``x[0] ~ N(x0, P0)`` of
+    the first sample.
 
     Build with :meth:`design`. Convention (the filterpy loops'): at sample
     ``k`` update with ``z[k]`` first, then predict to ``k + 1``.

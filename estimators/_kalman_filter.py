@@ -177,8 +177,11 @@ def _correction_modal(ss: KalmanDesign, nu_w, index: int | None):
 
 
 def _small_solve(a, b):
-    """Batched ``a[k] x[k] = b[k]``; Cramer's rule for 1 x 1 and 2 x 2 (the slow
-    pair of most records), where LAPACK's per-matrix overhead dominates."""
+    """Solve the batched systems ``a[k] x[k] = b[k]``.
+
+    Cramer's rule for 1 x 1 and 2 x 2 (the slow pair of most records), where
+    LAPACK's per-matrix overhead dominates.
+    """
     s_val = a.shape[-1]
     if s_val == 1:
         return b / a

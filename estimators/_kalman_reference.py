@@ -104,7 +104,7 @@ def filterpy_filter(f, h, q, r, z, x0=None, p0=None, *, log_likelihood=False):
 
 
 def filterpy_smoother(f, q, xs, ps):
-    """filterpy's ``rts_smoother`` on filtered means and covariances.
+    """Apply filterpy's ``rts_smoother`` to filtered means and covariances.
 
     Returns
     -------

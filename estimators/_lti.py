@@ -190,8 +190,9 @@ MODAL_COND_MAX = 1e6
 
 
 def lti_simulate(m, b, u, s0, c=None, d=None, method: str = "auto") -> np.ndarray:
-    """Run ``s[k+1] = m s[k] + b u[k]``, ``y[k] = c s[k] + d u[k]`` over a whole
-    record, vectorised in time.
+    """Run ``s[k+1] = m s[k] + b u[k]``, ``y[k] = c s[k] + d u[k]`` over a record.
+
+    The whole record at once, vectorised in time.
 
     Parameters
     ----------

@@ -1,11 +1,11 @@
-"""Hyperparameters of the Kalman-family estimators by maximum likelihood.
+r"""Hyperparameters of the Kalman-family estimators by maximum likelihood.
 
 What ``akf``, ``akf-rts`` and ``gplfm`` share for their ``tuning``
 parameter:
 
 * :func:`check_tuning`: the three forms of ``tuning`` (``"training"``,
   ``"record"``, or a dict of fixed hyperparameters), validated with one-line
-  :class:`~plant.validate.InputError`\\ s;
+  :class:`~plant.validate.InputError`\ s;
 * :func:`tuning_segment`: the leading samples of a record that ``"record"``
   tuning sees, refused when shorter than :data:`MIN_TUNING_S`;
 * :func:`maximise`: a deterministic, bounded maximisation of a
@@ -87,8 +87,9 @@ def check_tuning(tuning, names: Sequence[str]):
 
 
 def tuning_segment(acc: np.ndarray, dt: float, segment_s: float | None) -> np.ndarray:
-    """The leading ``segment_s`` seconds of ``acc`` (all of it for ``None``, or
-    when the record is shorter).
+    """The leading ``segment_s`` seconds of ``acc``.
+
+    All of it for ``segment_s=None``, or when the record is shorter.
 
     Raises
     ------

@@ -253,8 +253,10 @@ RW_BOUNDS = (1.0, 1e4)
 
 
 class AugmentedKalmanFilter(ForceEstimator):
-    """Augmented Kalman filter with a random-walk force and a dummy
-    head-suspension deflection measurement (causal).
+    """Augmented Kalman filter with a random-walk force (causal).
+
+    The state is augmented with the force deviation; a dummy head-suspension
+    deflection measurement keeps the augmented model observable.
 
     Parameters
     ----------

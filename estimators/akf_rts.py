@@ -75,8 +75,10 @@ __all__ = ["AugmentedKalmanSmoother", "METHODS", "RECORD_SEGMENT_S"]
 
 
 class AugmentedKalmanSmoother(AugmentedKalmanFilter):
-    """Augmented Kalman filter with a random-walk force and a dummy
-    measurement, followed by the RTS smoother (offline).
+    """Augmented Kalman filter followed by the RTS smoother (offline).
+
+    The filter is :class:`~estimators.akf.AugmentedKalmanFilter` (random-walk
+    force, dummy measurement); the smoother runs backwards over the record.
 
     Parameters
     ----------

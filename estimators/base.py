@@ -122,6 +122,18 @@ class ForceEstimator:
         return {name: getattr(self, name) for name in self._param_names()}
 
     def set_params(self, **params) -> ForceEstimator:
+        """Set constructor parameters by keyword (returns ``self``).
+
+        Parameters
+        ----------
+        **params
+            New values of constructor parameters (see :meth:`get_params`);
+            an unknown name raises ValueError.
+
+        Returns
+        -------
+        self
+        """
         valid = set(self._param_names())
         for key, value in params.items():
             if key not in valid:
@@ -143,8 +155,11 @@ class ForceEstimator:
 
     @classmethod
     def all_tags(cls) -> dict:
-        """Tags of this class: :data:`TAG_DEFAULTS`, then the ``tags`` of each
-        class from the most basic to this one (merged as skbase merges them)."""
+        """Tags of this class, merged over its bases.
+
+        :data:`TAG_DEFAULTS`, then the ``tags`` of each class from the most
+        basic to this one (merged as skbase merges them).
+        """
         out = dict(TAG_DEFAULTS)
         for klass in reversed(cls.__mro__):
             tags = klass.__dict__.get("tags")
@@ -259,6 +274,18 @@ def datasheet(sensor: Accelerometer | None) -> tuple | None:
 
     Bias and bias walk are left out: no data sheet states the offset of one
     unit on one day, so estimators must not rely on them.
+
+    Parameters
+    ----------
+    sensor : plant.sensors.Accelerometer or None
+        The accelerometer, or ``None`` for an ideal sampler.
+
+    Returns
+    -------
+    tuple or None
+        ``(rate_hz, aa_order, cutoff_hz, noise_rms, quantisation)``, with
+        ``cutoff_hz`` ``None`` when there is no anti-alias filter
+        (``aa_order == 0``); ``None`` if ``sensor`` is ``None``.
     """
     if sensor is None:
         return None

@@ -241,8 +241,10 @@ def latent_force_model(model: Pantograph, dt: float, *, nu: float, length_scale:
 
 
 class GaussianProcessLatentForce(ForceEstimator):
-    """Latent force model with a Matérn GP force, hyperparameters by maximum
-    likelihood, Kalman filter + RTS smoother (offline).
+    """Latent force model with a Matérn GP force (offline).
+
+    Hyperparameters by maximum likelihood, then a Kalman filter and RTS
+    smoother on the augmented state-space model.
 
     Parameters
     ----------

@@ -196,6 +196,19 @@ def decoupled_riccati(phi, gam, c, d, q, r):
     default) the converged GDM recursion coincides with it (tested: 2 GDM
     steps instead of ~2.5·10⁴ from P⁻ = 0); with process noise it is only a
     start point (measured: ~2.5·10⁴ steps for q = 0.5 m/s², about 1 s).
+
+    Parameters
+    ----------
+    phi, gam, c, d : ndarray
+        Sampled model: state transition Φ, input matrix Γ, output matrix C
+        and feedthrough D (as in :func:`gdm_steady_state`).
+    q, r : ndarray
+        Process and measurement noise covariances.
+
+    Returns
+    -------
+    ndarray
+        Stationary predicted state covariance P⁻ of the decoupled system.
     """
     from scipy.linalg import solve_discrete_are
 

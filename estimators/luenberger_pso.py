@@ -392,6 +392,23 @@ class LuenbergerPSO(ForceEstimator):
 
         ``training=None`` gives the same synthetic record ``fit`` would use
         (measured through ``sensor``).
+
+        Parameters
+        ----------
+        model : plant.Pantograph
+            The nominal pantograph.
+        dt : float
+            Sample time (s).
+        training : TrainingData, optional
+            The record to tune on (default: a synthetic one, as in ``fit``).
+        sensor : plant.sensors.Accelerometer, optional
+            The accelerometer's data sheet the training record is measured
+            through.
+
+        Returns
+        -------
+        TuningProblem
+            The objective, with its run-in length and the PSO search bounds.
         """
         _check_random_state(self.random_state)
         training = self._training(model, dt, training, sensor)

@@ -73,6 +73,23 @@ def register(name: str, cls: type[ForceEstimator]) -> type[ForceEstimator]:
 
     A name taken by a built-in or by an installed plugin is refused (the
     registry would otherwise resolve it to the other class).
+
+    Parameters
+    ----------
+    name : str
+        The registry name.
+    cls : type
+        A :class:`~estimators.base.ForceEstimator` subclass (else TypeError).
+
+    Returns
+    -------
+    type
+        ``cls``, unchanged.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is taken by a built-in or an installed plugin.
     """
     if name in _BUILTIN:
         raise ValueError(f"estimator name {name!r} is taken by a built-in")

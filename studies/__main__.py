@@ -1,3 +1,5 @@
+"""Run the studies command line: ``python -m studies``."""
+
 from .cli import main
 
 raise SystemExit(main())

@@ -228,8 +228,10 @@ def _fit(spec: FitSpec, nominal) -> Fitted:
 
 
 def _fit_key(cls, dt: float, sensor) -> tuple:
-    """Fits that give the same estimator share one: the sensor matters only to
-    estimators that use it or train through it."""
+    """Cache key of a fit: fits that give the same estimator share one.
+
+    The sensor matters only to estimators that use it or train through it.
+    """
     tags = cls.all_tags()
     uses = tags.get("uses_sensor") or tags.get("needs_training")
     return (round(dt, 12), sensor is not None, sensor if uses else None)

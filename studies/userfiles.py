@@ -374,8 +374,10 @@ def _open_table(path: Path):
 
 
 def _pick_columns(names: list[str], mapping: dict, need_t: bool, where: str):
-    """Role -> column name, and the roles that were guessed (a time column is
-    always looked for; ``need_t`` makes its absence an error)."""
+    """Role -> column name, and the roles that were guessed.
+
+    A time column is always looked for; ``need_t`` makes its absence an error.
+    """
     lower = {n.strip().lower(): n for n in names}
     chosen: dict[str, str | None] = {}
     guessed = []

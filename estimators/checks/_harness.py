@@ -160,9 +160,17 @@ class Harness:
         return self.cls(**copy.deepcopy(self.params))
 
     def record_names(self, kind: str) -> list[str]:
-        """Names of the scored records: ``"<preset>"`` for the in-distribution
-        records (``kind="nominal"``), ``"ood:<preset>"`` and
-        ``"ood:<preset>+10%"`` for the catenary-like ones (``kind="ood"``)."""
+        """Names of the scored records of one kind.
+
+        ``"<preset>"`` for the in-distribution records (``kind="nominal"``),
+        ``"ood:<preset>"`` and ``"ood:<preset>+10%"`` for the catenary-like
+        ones (``kind="ood"``).
+
+        Parameters
+        ----------
+        kind : {"nominal", "ood"}
+            Which records.
+        """
         names = [m.name for m in self.accuracy_models]
         if kind == "nominal":
             return names
@@ -186,8 +194,11 @@ class Harness:
 
     @property
     def acc(self) -> np.ndarray:
-        """Contract-check record: the first :data:`CONTRACT_SAMPLES` of the scoring record
-        (a fresh copy each call, so an estimator that mutates its input cannot corrupt it)."""
+        """Contract-check record: the first :data:`CONTRACT_SAMPLES` of the scoring record.
+
+        A fresh copy each call, so an estimator that mutates its input cannot
+        corrupt it.
+        """
         return self.record(self.model).acc[:CONTRACT_SAMPLES].copy()
 
     @property
@@ -212,8 +223,14 @@ class Harness:
         return info
 
     def fit_info(self, sensor: bool = False) -> dict:
-        """The contract fit (``fit(model, dt)``, or with the default sensor) and what it
-        changed."""
+        """The contract fit and what it changed.
+
+        Parameters
+        ----------
+        sensor : bool
+            ``False`` for ``fit(model, dt)``, ``True`` for the fit with the
+            default sensor.
+        """
         key = "fit(model, dt, sensor)" if sensor else "fit(model, dt)"
         return self._memo.get(key, lambda: self._fit_contract(self.sensor if sensor else None))
 
@@ -251,8 +268,15 @@ class Harness:
 
     # ------------------------------------------------------------ scores
     def nominal_score(self, model: Pantograph) -> float:
-        """Dynamic NRMSE of the estimator fitted on ``model`` (no sensor) on its
-        in-distribution record, after the run-in :data:`~records.RUN_IN`."""
+        """Dynamic NRMSE of the estimator fitted on ``model`` on its in-distribution record.
+
+        Fitted without a sensor; scored after the run-in :data:`~records.RUN_IN`.
+
+        Parameters
+        ----------
+        model : Pantograph
+            The nominal model (an :data:`ACCURACY_PRESETS` preset).
+        """
         def score():
             rec = self.record(model)
             out = self.fitted_on(model).estimate(rec.acc, rec.static_force, dt=self.dt)
@@ -264,8 +288,17 @@ class Harness:
         return value
 
     def ood_score(self, model: Pantograph, perturbed: bool) -> float:
-        """Dynamic NRMSE of the estimator fitted on ``model`` with the default sensor on
-        the catenary-like record (nominal or all-+10 % truth), switched on mid-run."""
+        """Dynamic NRMSE on the catenary-like record, switched on mid-run.
+
+        The estimator is fitted on ``model`` with the default sensor.
+
+        Parameters
+        ----------
+        model : Pantograph
+            The nominal model (an :data:`ACCURACY_PRESETS` preset).
+        perturbed : bool
+            Score on the all-+10 % truth instead of the nominal one.
+        """
         name = f"ood:{model.name}{'+10%' if perturbed else ''}"
 
         def score():

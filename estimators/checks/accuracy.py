@@ -32,8 +32,16 @@ def check_nominal_accuracy(h: Harness) -> None:
 
 
 def check_ood_accuracy(h: Harness) -> None:
-    """Dynamic NRMSE on the catenary-like mid-run records (nominal and +10 % truth),
-    fitted with the default sensor, below the thresholds."""
+    """Dynamic NRMSE on the catenary-like mid-run records is below the thresholds.
+
+    Both the nominal and the +10 % truth records, with the estimator fitted
+    with the default sensor.
+
+    Parameters
+    ----------
+    h : Harness
+        The estimator class under test, with its cached fits and records.
+    """
     failures = []
     for model in h.accuracy_models:
         for perturbed in (False, True):

@@ -176,8 +176,17 @@ def check_no_input_mutation(h: Harness) -> None:
 
 
 def check_sensor_contract(h: Harness) -> None:
-    """fit(sensor=...) refuses a wrong type, another rate and training of another sensor,
-    and the tag ``uses_sensor`` tells the truth (the sensor changes the output iff set)."""
+    """The ``sensor`` argument of ``fit`` is validated and ``uses_sensor`` tells the truth.
+
+    ``fit(sensor=...)`` refuses a wrong type, another rate and training of
+    another sensor, and keeps the sensor as ``sensor_``; the sensor changes
+    the output if and only if the class is tagged ``uses_sensor``.
+
+    Parameters
+    ----------
+    h : Harness
+        The estimator class under test, with its cached fits and records.
+    """
     sensor = h.sensor
     expect_error(TypeError, lambda: h.new().fit(h.model, h.dt, sensor="default"),
                  "fit(sensor='default')")

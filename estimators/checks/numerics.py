@@ -1,5 +1,7 @@
-"""Numerical checks: output shape and finiteness, repeatability, determinism, pickling,
-bad input, causality and the F0 prior.
+"""Numerical checks of an estimator's output and its handling of bad input.
+
+Output shape and finiteness, repeatability, determinism, pickling, bad
+input, causality and the F0 prior.
 
 The output checks run on both contract fits, without and with the default
 sensor, so the sensor-aware path of an estimator is held to the same
@@ -58,8 +60,16 @@ def check_estimate_is_repeatable(h: Harness) -> None:
 
 
 def check_deterministic(h: Harness) -> None:
-    """Two fresh fits with the same parameters (random_state) give bit-identical output,
-    with and without the sensor."""
+    """Two fresh fits with the same parameters give bit-identical output.
+
+    The same parameters include ``random_state``; checked with and without
+    the sensor.
+
+    Parameters
+    ----------
+    h : Harness
+        The estimator class under test, with its cached fits and records.
+    """
     for sensor, what in _PATHS:
         est = h.new()
         est.fit(h.model, h.dt, sensor=h.sensor if sensor else None)
@@ -100,7 +110,7 @@ def check_rejects_non_finite(h: Harness) -> None:
 
 
 def check_rejects_wrong_shape(h: Harness) -> None:
-    """acc of any shape but (n >= 2, 2) raises ValueError."""
+    """An ``acc`` of any shape but (n >= 2, 2) raises ValueError."""
     acc = h.acc
     bad = {
         "(n,)": acc[:, 1].copy(),
@@ -117,8 +127,17 @@ def check_rejects_wrong_shape(h: Harness) -> None:
 
 
 def check_rejects_bad_arguments(h: Harness) -> None:
-    """fit() rejects a non-model and a bad dt; estimate() rejects a dt other than the fitted
-    one and a static_force that is not a number."""
+    """``fit`` and ``estimate`` reject bad arguments.
+
+    ``fit()`` rejects a non-model and a bad ``dt`` (TypeError, ValueError);
+    ``estimate()`` rejects a ``dt`` other than the fitted one and a
+    ``static_force`` that is not a number (ValueError).
+
+    Parameters
+    ----------
+    h : Harness
+        The estimator class under test, with its cached fits and records.
+    """
     expect_error(TypeError, lambda: h.new().fit("seed", h.dt), "fit(model='seed')")
     for bad_dt in (0.0, -h.dt, float("nan"), None):
         expect_error(ValueError, lambda d=bad_dt: h.new().fit(h.model, d), f"fit(dt={bad_dt!r})")
