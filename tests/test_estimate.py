@@ -16,6 +16,7 @@ from plant import Pantograph
 from plant.sensors import Accelerometer
 from plant.validate import InputError
 from studies import estimate as E
+from studies import estimate_report as R
 
 SENSOR_TOML = """
 rate_hz = {rate}
@@ -224,13 +225,13 @@ def test_disagreement_and_spread_against_numpy():
     rng = np.random.default_rng(5)
     x = 120 + rng.standard_normal((500, 3)) @ np.array([[20, 1, 0], [0, 2, 1], [0, 0, 3.0]])
     window = np.arange(500) > 50
-    rms, corr = E.disagreement(x, window)
+    rms, corr = R.disagreement(x, window)
     xc = x[window] - x[window].mean(axis=0)
     for i in range(3):
         for j in range(3):
             assert rms[i, j] == pytest.approx(np.sqrt(np.mean((xc[:, i] - xc[:, j]) ** 2)))
     np.testing.assert_allclose(corr, np.corrcoef(x[window].T), rtol=1e-12)
-    lo, hi, sd = E.across(x)
+    lo, hi, sd = R.across(x)
     np.testing.assert_allclose(lo, x.min(axis=1))
     np.testing.assert_allclose(hi, x.max(axis=1))
     np.testing.assert_allclose(sd, x.std(axis=1), rtol=1e-8, atol=1e-9)
