@@ -53,16 +53,17 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_simulate(args) -> int:
-    from plant import Catenary, Pantograph
+    from plant import Catenary
     from plant.drive import simulate
 
     from .scoring import statistics
+    from .userfiles import resolve_pantograph
 
     for flag, value in (("--out", args.out), ("--sensor-out", args.sensor_out)):
         if value and not value.lower().endswith((".csv", ".npz")):
             raise InputError(f"{flag} must end in .csv or .npz, got {value!r}")
     cat = Catenary.preset(args.catenary)
-    pan = Pantograph.preset(args.pantograph)
+    pan = resolve_pantograph(args.pantograph)
     record, data = simulate(cat, pan, args.speed, mode=args.mode, model=args.model,
                             dt=args.dt, seed=args.seed)
     st = statistics(record.contact_force, record.dt, window=record.in_window)
@@ -216,9 +217,9 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--catenary", default="en50318-2002", metavar="NAME",
                      help=f"catenary preset, one of {', '.join(_catenaries())} "
                      "(default en50318-2002)")
-    sim.add_argument("--pantograph", default="en50318-2mass", metavar="NAME",
-                     help=f"pantograph preset, one of {', '.join(_pantographs())} "
-                     "(default en50318-2mass)")
+    sim.add_argument("--pantograph", default="en50318-2mass", metavar="NAME|FILE.toml",
+                     help=f"pantograph preset, one of {', '.join(_pantographs())}, or a "
+                     "pantograph TOML file (default en50318-2mass)")
     sim.add_argument("--speed", type=_speed, required=True, metavar="KMH",
                      help="train speed in km/h")
     sim.add_argument("--model", choices=["modal", "fe"], default="modal",

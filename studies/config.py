@@ -358,12 +358,17 @@ def _seed(value) -> int | None:
 
 
 def _plant(plant: dict, cases: tuple) -> dict:
-    from plant import Catenary, preset_names
+    from plant import Catenary
     from plant.catenary import PRESETS
 
     _choice("catenary preset", plant["catenary"], list(PRESETS))
-    for key in ("source_pantograph", "pantograph"):
-        _choice(f"{key} preset", plant[key], preset_names())
+    from .userfiles import resolve_pantograph
+
+    for key in ("source_pantograph", "pantograph"):  # a preset name or a pantograph TOML
+        try:
+            resolve_pantograph(plant[key])
+        except InputError as exc:
+            raise InputError(f"{key}: {exc}") from None
     _choice("mode", plant["mode"], ("replay", "coupled"))
     _choice("model", plant["model"], ("modal", "fe"))
     rates = [dict(c.real)["rate_hz"] for c in cases] + [dict(c.declared)["rate_hz"]

@@ -311,7 +311,7 @@ def _start_text(cfg) -> str:
 
 def initial_meta(cfg, classes, argv, entropy: int) -> dict:
     """The store's metadata before any task ran."""
-    from plant import Pantograph
+    from .userfiles import resolve_pantograph
 
     sensor = dict(cfg.default_sensor)
     return {
@@ -321,7 +321,7 @@ def initial_meta(cfg, classes, argv, entropy: int) -> dict:
         "pantograph": cfg.pantograph, "mode": cfg.mode, "model": cfg.model, "dt_s": cfg.dt_s,
         "sensor": {k: list(v) if isinstance(v, tuple) else v for k, v in sensor.items()},
         "sensor_told": [c.told for c in cfg.cases],
-        "prior_force_N": Pantograph.preset(cfg.pantograph).static_force,
+        "prior_force_N": resolve_pantograph(cfg.pantograph).static_force,
         "start": _start_text(cfg), "estimators": _estimator_meta(cfg, classes),
         "versions": _versions(), "started": _now(), "finished": None, "wall_s": None,
         "n_tasks": len(plan(cfg)), "n_failed": 0,
@@ -365,13 +365,14 @@ def open_store(cfg, out_dir: Path) -> tuple[Store, int | None]:
 
 def prepare(cfg, entropy: int, ex, classes, progress=None) -> Context:
     """Coupled runs and fits, shared by every task."""
-    from plant import Catenary, Pantograph
+    from plant import Catenary
 
     from .runcache import cached_run
+    from .userfiles import resolve_pantograph
 
     cat = Catenary.preset(cfg.catenary)
-    nominal = Pantograph.preset(cfg.pantograph)
-    source = nominal if cfg.mode == "coupled" else Pantograph.preset(cfg.source_pantograph)
+    nominal = resolve_pantograph(cfg.pantograph)
+    source = nominal if cfg.mode == "coupled" else resolve_pantograph(cfg.source_pantograph)
     records = {}
     for speed in sorted(cfg.speeds_kmh):
         rec, _ = cached_run(cat, source, speed, model=cfg.model, dt=cfg.dt_s)
