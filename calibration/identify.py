@@ -377,6 +377,7 @@ def _warnings(names, fisher, log_cov, chi2_red, res) -> list[str]:
                    "not explain the measured responses within their noise (intervals widened "
                    "by it)")
     std = np.sqrt(np.diag(log_cov))
+    flagged = std > POOR_REL_STD
     for name, s in zip(names, std, strict=True):
         if s > POOR_REL_STD:
             out.append(f"{name} is poorly identified by this test: relative std {s:.1%} "
@@ -384,7 +385,8 @@ def _warnings(names, fisher, log_cov, chi2_red, res) -> list[str]:
     lam, vec = np.linalg.eigh(fisher)
     for lam_i, v in zip(lam, vec.T, strict=True):
         s = 1.0 / np.sqrt(lam_i) if lam_i > 0 else np.inf
-        if s > POOR_REL_STD:
+        single = np.abs(v).max() > 0.95 and flagged[np.argmax(np.abs(v))]
+        if s > POOR_REL_STD and not single:  # a single flagged parameter is named above
             parts = [f"{v[j]:+.2f} ln {names[j]}" for j in np.argsort(-np.abs(v))[:3]
                      if abs(v[j]) > 0.2]
             out.append(f"the combination {' '.join(parts)} is not identifiable: std "

@@ -242,6 +242,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .estimate import add_parser as add_estimate
 
     add_estimate(sub)
+    from .rig_commands import add_parsers as add_rig
+
+    add_rig(sub)
     return parser
 
 

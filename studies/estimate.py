@@ -52,7 +52,7 @@ import numpy as np
 
 from plant.validate import InputError
 
-from . import userfiles
+from . import estimate_uncertainty, userfiles
 from .estimate_report import render_report
 
 DEFAULT_OUT = "reports/estimate"
@@ -101,6 +101,9 @@ class Job:
         Chunking of :func:`estimate_chunked` (s), see the module docstring.
     notes : list of str
         Warnings about the input, printed and shown in the report.
+    uncertainty, draws, draw_seed : calibration.ModelUncertainty or None, int, int
+        The pantograph TOML's ``[uncertainty]`` and how many models to draw
+        from it with which seed (:mod:`studies.estimate_uncertainty`).
     """
 
     recording: userfiles.Recording
@@ -118,6 +121,9 @@ class Job:
     overlap_s: float = DEFAULT_OVERLAP_S
     offline_overlap_s: float = DEFAULT_OFFLINE_OVERLAP_S
     notes: list = field(default_factory=list)
+    uncertainty: object = None  # calibration.ModelUncertainty from the TOML, see below
+    draws: int = 0
+    draw_seed: int = 0
 
     @property
     def dt(self) -> float:
@@ -240,6 +246,9 @@ def prepare(args) -> Job:
               out=_out_dir(args.out), chunk_s=chunk_s, overlap_s=float(args.overlap),
               offline_overlap_s=float(args.offline_overlap))
     job.notes.extend(_offset_notes(rec))
+    job.uncertainty = estimate_uncertainty.load_uncertainty(args.pantograph, pan)
+    job.draws = estimate_uncertainty.check_draws(args.draws)
+    job.draw_seed = args.draw_seed
     return job
 
 
@@ -268,6 +277,8 @@ class EstimatorRun:
         Posterior variance of the force (N²) where the estimator gives one.
     fit_s, estimate_s : float
         Wall time of the fit and of the chunked estimate (s).
+    fitted : estimators.ForceEstimator or None
+        The fitted estimator (its tuned design is reused on drawn models).
     """
 
     name: str
@@ -278,6 +289,7 @@ class EstimatorRun:
     variance: np.ndarray | None
     fit_s: float
     estimate_s: float
+    fitted: object = None
 
 
 def _bounds(n: int, chunk: int) -> np.ndarray:
@@ -344,7 +356,7 @@ def run_estimator(name: str, job: Job) -> EstimatorRun:
                                        lookahead=0 if tags["online"] else overlap)
     return EstimatorRun(name=name, source=estimators.source(name), params=est.get_params(),
                         tags=tags, force=force, variance=variance, fit_s=fit_s,
-                        estimate_s=time.perf_counter() - t0)
+                        estimate_s=time.perf_counter() - t0, fitted=est)
 
 
 # ------------------------------------------------------------------ outputs
@@ -482,7 +494,15 @@ def run(args) -> int:
         runs.append(run_estimator(name, job))
         r = runs[-1]
         print(f"  {name:<16} fit {r.fit_s:7.2f} s   estimate {r.estimate_s:7.2f} s")
-    for path in write_outputs(job, runs, versions()):
+    paths = write_outputs(job, runs, versions())
+    if job.uncertainty is not None:
+        print(f"model uncertainty: {job.draws} models drawn from [uncertainty] (seed "
+              f"{job.draw_seed})")
+        uruns = estimate_uncertainty.run_draws(job, runs, job.uncertainty, job.draws,
+                                               job.draw_seed)
+        paths += estimate_uncertainty.write(job, uruns, job.draws, job.draw_seed,
+                                            job.pantograph_source)
+    for path in paths:
         print(f"wrote {path}")
     return 0
 
@@ -538,6 +558,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--offline-overlap", type=_float, default=DEFAULT_OFFLINE_OVERLAP_S,
                    metavar="S", help="warm-up and look-ahead of offline estimators' chunks "
                    f"(default {DEFAULT_OFFLINE_OVERLAP_S:g} s)")
+    p.add_argument("--draws", type=int, default=estimate_uncertainty.DEFAULT_DRAWS, metavar="N",
+                   help="models drawn from the pantograph TOML's [uncertainty] (default "
+                   f"{estimate_uncertainty.DEFAULT_DRAWS})")
+    p.add_argument("--draw-seed", type=int, default=estimate_uncertainty.DEFAULT_DRAW_SEED,
+                   metavar="N", help="seed of those draws (default "
+                   f"{estimate_uncertainty.DEFAULT_DRAW_SEED})")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                    help=f"output folder (default {DEFAULT_OUT}/)")
     p.set_defaults(func=run)

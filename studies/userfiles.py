@@ -56,7 +56,7 @@ COLUMN_GUESSES: dict[str, tuple[str, ...]] = {
     "a_head": ("a_head", "acc_2", "acc_2_m_s2", "a2", "head", "acc2", "acc[1]"),
 }
 _PANTOGRAPH_REQUIRED = ("masses", "stiffness", "damping", "static_force")
-_PANTOGRAPH_OPTIONAL = ("name", "note")
+_PANTOGRAPH_OPTIONAL = ("name", "note", "uncertainty")
 _SENSOR_REQUIRED = ("rate_hz", "antialias", "noise_rms")
 _SENSOR_OPTIONAL = ("quantisation", "name")
 _ANTIALIAS_KEYS = ("type", "order", "cutoff_hz")
@@ -129,14 +129,19 @@ def load_pantograph(path) -> Pantograph:
             table["static_force"], bool):
         raise InputError(f"{where}: static_force must be a number in N, "
                          f"got {table['static_force']!r}")
-    for key in _PANTOGRAPH_OPTIONAL:
+    for key in ("name", "note"):
         if key in table and not isinstance(table[key], str):
             raise InputError(f"{where}: {key} must be a string, got {table[key]!r}")
     try:
-        return Pantograph(**lists, static_force=float(table["static_force"]),
-                          name=table.get("name", path.stem), note=table.get("note", ""))
+        pan = Pantograph(**lists, static_force=float(table["static_force"]),
+                         name=table.get("name", path.stem), note=table.get("note", ""))
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
+    if "uncertainty" in table:  # validated here; used by `estimate` (calibration.uncertainty)
+        from calibration import ModelUncertainty
+
+        ModelUncertainty.from_table(table["uncertainty"], pan, where)
+    return pan
 
 
 def resolve_pantograph(name_or_path) -> Pantograph:
