@@ -128,7 +128,8 @@ def measured_frf(force: np.ndarray, acc: np.ndarray, dt: float, period_s: float,
     scat = np.einsum("ipk,jpk->kij", dev, dev.conj()) / (periods - 1)
     cov = _pool(scat, POOL_LINES) / periods
     f = np.arange(mean.shape[1]) / (m * dt)
-    snr = np.abs(mean[0]) / np.sqrt(cov[:, 0, 0].real)
+    with np.errstate(divide="ignore", invalid="ignore"):  # noise-free lines: inf, unexcited 0/0
+        snr = np.nan_to_num(np.abs(mean[0]) / np.sqrt(cov[:, 0, 0].real), nan=0.0)
     keep = (f > 0) & (snr > MIN_FORCE_SNR)
     if f_max_hz is not None:
         keep &= f <= f_max_hz

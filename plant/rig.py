@@ -127,8 +127,9 @@ class RigTest:
         Static force (N); ``None`` takes the pantograph's ``static_force``.
     truth_rate_hz : float
         Rate of the simulated truth (Hz), an integer multiple of the logger's.
-        Default 5 kHz: the accelerometers' linear interpolation of the truth
-        then costs below 6e-5 in magnitude at 30 Hz.
+        Default 10 kHz: the accelerometers' linear interpolation of the truth
+        then costs ``(π f / rate)² / 3`` in magnitude, 3e-5 at 30 Hz (1.2e-4 at
+        5 kHz, comparable to the head mass's relative std in a 60 s test).
     """
 
     kind: str = "random"
@@ -138,7 +139,7 @@ class RigTest:
     f_hi_hz: float = 30.0
     amplitude_n: float = 30.0
     preload_n: float | None = None
-    truth_rate_hz: float = 5000.0
+    truth_rate_hz: float = 10000.0
 
     def __post_init__(self):
         check.choice("rig excitation", self.kind, KINDS)
@@ -331,7 +332,7 @@ def _replay(pantograph: Pantograph, dt: float, dyn: np.ndarray) -> np.ndarray:
 
     The same exact first-order-hold discretisation as :meth:`Pantograph.replay`
     (which ``tests/test_rig.py`` checks it against), with the recursion compiled:
-    the Python loop there costs ~0.1 ms per sample, 30 s for a 60 s test at 5 kHz.
+    the Python loop there costs ~0.1 ms per sample, a minute for a 60 s test at 10 kHz.
     """
     from scipy.linalg import expm
 
