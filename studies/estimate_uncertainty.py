@@ -9,10 +9,11 @@ numbers, seed ``--draw-seed``), so differences between estimators are not
 draw noise.
 
 Re-fitting keeps each estimator's parameters as the nominal run used them;
-a design the nominal fit tuned on the model is kept too, not re-tuned: for
-``luenberger-pso`` the PSO-chosen observer poles (its gains are re-placed on
-each drawn model), because re-running the swarm per draw would cost ~80 s
-each and would mix tuning noise into the model's effect.
+a design the nominal fit chose by a random search (tag ``stochastic``) is
+kept too, not re-tuned: for ``luenberger-pso`` the PSO-chosen observer
+poles (its gains are re-placed on each drawn model), because re-running the
+swarm per draw would cost ~80 s each and would mix tuning noise into the
+model's effect.
 
 Intervals: for each statistic of :func:`estimators.scoring.statistics` (mean,
 σ, Fm ± 3σ, max, min) the nominal estimate ± ``t(0.975, M-1) · s``, with
@@ -116,7 +117,8 @@ def _estimator_for(run, model, job):
 
     params = dict(run.params)
     fitted = getattr(run, "fitted", None)
-    if "poles" in params and params["poles"] is None and hasattr(fitted, "poles_"):
+    if (run.tags["stochastic"] and "poles" in params and params["poles"] is None
+            and hasattr(fitted, "poles_")):  # a random search chose them: keep, don't re-run
         params["poles"] = fitted.poles_
     est = estimators.get(run.name)(**params)
     est.fit(model, job.dt, sensor=job.sensor)
