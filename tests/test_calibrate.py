@@ -128,3 +128,25 @@ def test_written_toml_reads_back_with_its_covariance(tmp_path):
     got = load_uncertainty(path, back)
     np.testing.assert_array_equal(got.log_cov, cal.log_cov)
     assert got.names == cal.names
+
+
+def test_calibration_never_imports_studies():
+    import ast
+    from pathlib import Path
+
+    import calibration
+
+    for path in Path(calibration.__file__).parent.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            assert not any(n.split(".")[0] == "studies" for n in names), path.name
+
+
+def test_sweep_excitation_identifies_too():
+    base = Pantograph.preset("seed")
+    truth = base.perturbed(0.3, rng=0)
+    cal = identify(simulate_rig(truth, RigTest(kind="sweep"), SENSOR, seed=0), base, SENSOR)
+    assert 0.7 < cal.chi2_red < 1.3
+    np.testing.assert_allclose(cal.pantograph.masses, truth.masses, rtol=0.005)
+    np.testing.assert_allclose(cal.pantograph.stiffness, truth.stiffness, rtol=0.01)

@@ -1,4 +1,4 @@
-"""Every public function, class and method of plant, estimators and studies is
+"""Every public function, class and method of plant, estimators, studies and calibration is
 documented, parameters included (in the manner of python-control's
 ``docstrings_test.py``).
 
@@ -19,7 +19,7 @@ import re
 
 import pytest
 
-PACKAGES = ("plant", "estimators", "studies")
+PACKAGES = ("plant", "estimators", "studies", "calibration")
 
 
 def _modules():
