@@ -247,8 +247,9 @@ def prepare(args) -> Job:
               offline_overlap_s=float(args.offline_overlap))
     job.notes.extend(_offset_notes(rec))
     job.uncertainty = estimate_uncertainty.load_uncertainty(args.pantograph, pan)
-    job.draws = estimate_uncertainty.check_draws(args.draws)
-    job.draw_seed = args.draw_seed
+    job.draws = estimate_uncertainty.check_draws(
+        getattr(args, "draws", estimate_uncertainty.DEFAULT_DRAWS))
+    job.draw_seed = getattr(args, "draw_seed", estimate_uncertainty.DEFAULT_DRAW_SEED)
     return job
 
 
