@@ -240,8 +240,11 @@ def render_page(job, uruns: list[UncertainRun], frame, count: int, seed: int, so
     FigureCanvasAgg(fig)
     axes = fig.subplots(len(uruns), 1, squeeze=False, sharex=True)[:, 0]
     for ax, u in zip(axes, uruns, strict=True):
+        half = np.median(u.band_hi - u.band_lo) / 2
         ax.fill_between(t[::step], u.band_lo[::step], u.band_hi[::step], color="tab:orange",
-                        alpha=0.5, lw=0, label="95 % model band")
+                        alpha=0.5, lw=0, label=f"95 % model band (median ±{half:.3g} N)")
+        ax.plot(t[::step], (u.band_lo[::step] + u.band_hi[::step]) / 2, lw=0.6,
+                color="tab:blue", label="nominal model")
         ax.set_ylabel(f"{u.name}\nforce (N)", fontsize=8)
         ax.legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel("time (s)")
