@@ -8,12 +8,15 @@ over the same record; the same draws serve every estimator (common random
 numbers, seed ``--draw-seed``), so differences between estimators are not
 draw noise.
 
-Re-fitting keeps each estimator's parameters as the nominal run used them;
-a design the nominal fit chose by a random search (tag ``stochastic``) is
-kept too, not re-tuned: for ``luenberger-pso`` the PSO-chosen observer
-poles (its gains are re-placed on each drawn model), because re-running the
-swarm per draw would cost ~80 s each and would mix tuning noise into the
-model's effect.
+Re-fitting keeps each estimator's parameters as the nominal run used them,
+and what an estimator tagged ``needs_training`` tuned on its training record
+at the nominal fit is kept too (a parameter left ``None`` whose fitted value
+``<name>_`` exists): ``luenberger-pso``'s PSO-chosen observer poles (its gains
+are re-placed on each drawn model) and ``gplfm``'s force-prior
+hyperparameters ``length_scale``, ``force_std``. Re-tuning per draw would cost
+~80 s (the swarm) or ~30 s (the likelihood search) per model and would mix
+tuning noise into the model's effect; designs derived from the model itself
+(``uio``'s raised-damping poles, the Kalman gains) are re-derived on each.
 
 Intervals: for each statistic of :func:`estimators.scoring.statistics` (mean,
 σ, Fm ± 3σ, max, min) the nominal estimate ± ``t(0.975, M-1) · s``, with
@@ -112,14 +115,15 @@ class UncertainRun:
 
 
 def _estimator_for(run, model, job):
-    """A fresh estimator with the nominal run's parameters (and tuned design), fitted on model."""
+    """A fresh estimator with the nominal run's parameters (and tuned values), fitted on model."""
     import estimators
 
     params = dict(run.params)
     fitted = getattr(run, "fitted", None)
-    if (run.tags["stochastic"] and "poles" in params and params["poles"] is None
-            and hasattr(fitted, "poles_")):  # a random search chose them: keep, don't re-run
-        params["poles"] = fitted.poles_
+    if run.tags["needs_training"] and fitted is not None:  # tuned on training: keep, not re-run
+        for key, value in run.params.items():
+            if value is None and hasattr(fitted, f"{key}_"):
+                params[key] = getattr(fitted, f"{key}_")
     est = estimators.get(run.name)(**params)
     est.fit(model, job.dt, sensor=job.sensor)
     return est
