@@ -150,3 +150,12 @@ def test_sweep_excitation_identifies_too():
     assert 0.7 < cal.chi2_red < 1.3
     np.testing.assert_allclose(cal.pantograph.masses, truth.masses, rtol=0.005)
     np.testing.assert_allclose(cal.pantograph.stiffness, truth.stiffness, rtol=0.01)
+
+
+def test_leaving_the_antialias_filter_out_of_the_model_is_a_reported_misfit():
+    base = Pantograph.preset("seed")
+    rec = simulate_rig(base.perturbed(0.3, rng=4), sensor=SENSOR, seed=4)
+    good = identify(rec, base, SENSOR)
+    bad = identify(rec, base, Accelerometer.ideal())  # the data sheet forgets the filter
+    assert good.chi2_red < 1.3 < 10 < bad.chi2_red
+    assert any("reduced chi-square" in w for w in bad.warnings)
