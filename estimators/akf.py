@@ -302,6 +302,9 @@ class AugmentedKalmanFilter(ForceEstimator):
     hyper_ : dict
         ``force_rw_std`` and ``dummy_std`` of the fitted design (the warm
         start of ``"record"`` tuning).
+    dummy_from_model_ : bool
+        The dummy std is the default ``200 N / k_N`` of the model designed on
+        (re-derived by :meth:`with_model`), not a given value.
     """
 
     tags = {
@@ -334,16 +337,22 @@ class AugmentedKalmanFilter(ForceEstimator):
         check.choice("method", self.method, METHODS)
         tuning = _tuning.check_tuning(self.tuning, HYPERPARAMETERS)
         _tuning.check_segment(self.tuning_segment_s)
-        if self.dummy_std is None:
-            dummy = DUMMY_FORCE / model.stiffness[-1]
-        else:
-            dummy = check.positive("dummy_std", self.dummy_std)
+        dummy = None if self.dummy_std is None else check.positive("dummy_std", self.dummy_std)
         hyper = {"force_rw_std": q, "dummy_std": dummy}
         if isinstance(tuning, dict):
             hyper.update(tuning)
-        self.augmented_, self.kalman_ = self._design(model, dt, sensor, **hyper)
+        # a default dummy is a force (200 N / k_N): with_model re-derives it from its model
+        self.dummy_from_model_ = hyper["dummy_std"] is None
         self.hyper_ = hyper
-        self.dummy_std_ = hyper["dummy_std"]
+        self._design_on(model, dt, sensor)
+
+    def _design_on(self, model, dt, sensor):
+        # the intensities (given, or set by a tuning dict) stay; the design is the model's
+        dummy = DUMMY_FORCE / model.stiffness[-1] if self.dummy_from_model_ else \
+            self.hyper_["dummy_std"]
+        self.hyper_ = {"force_rw_std": self.hyper_["force_rw_std"], "dummy_std": dummy}
+        self.augmented_, self.kalman_ = self._design(model, dt, sensor, **self.hyper_)
+        self.dummy_std_ = dummy
         self.acc_noise_var_ = np.diag(self.augmented_.r)[:2].copy()
 
     def _design(self, model, dt, sensor, *, force_rw_std, dummy_std):

@@ -16,6 +16,19 @@ an ideal sampler with their own noise level.
 
 Capabilities are class-level ``tags`` (see :data:`TAG_DEFAULTS`), merged over
 the class hierarchy: a subclass states only the tags it changes.
+
+The oracle twin: ``with_model(model)`` returns a fitted copy re-designed on
+another pantograph (in a study, the drawn true one) with the same learned
+hyperparameters. ``fit`` is therefore split in two steps: ``_fit`` validates
+the parameters and learns what the data say (PSO poles, noise intensities,
+Matérn length scale ...), then calls ``_design_on(model, dt, sensor)``, which
+derives everything that depends on the model (gains, covariances, filters).
+``with_model`` runs only ``_design_on``, on a shallow copy, so
+``with_model(nominal)`` reproduces the fitted estimator bit for bit. An
+estimator that does not override ``_design_on`` (third-party classes written
+before the twin) raises ``NotImplementedError`` from ``with_model``: refitting
+on the true model instead would let it tune on data simulated from the truth,
+which is not the twin; a study records its twin columns as NaN.
 """
 
 from __future__ import annotations
@@ -106,6 +119,9 @@ class ForceEstimator:
 
     Subclasses implement ``_fit(model, dt, training, sensor)`` and
     ``_estimate(acc, static_force)``; the public methods validate inputs.
+    Those that split their design step out into ``_design_on(model, dt,
+    sensor)`` (assigning new attributes, never changing shared ones in place)
+    also support :meth:`with_model`.
     """
 
     tags: dict[str, object] = {}
@@ -207,6 +223,47 @@ class ForceEstimator:
         self.sensor_ = sensor
         return self
 
+    def with_model(self, model: Pantograph) -> ForceEstimator:
+        """A fitted copy re-designed on ``model``, keeping what ``fit`` learned.
+
+        The oracle twin of a study: the same estimator with the same learned
+        hyperparameters (what ``fit`` took from training data: PSO poles,
+        noise intensities, Matérn length scale ...), with everything ``fit``
+        derives from the model (gains, covariances, filters, model-scaled
+        defaults) recomputed on ``model``. The sample time and the sensor are
+        the fitted ones. ``with_model(self.model_)`` reproduces the fitted
+        estimator's estimates bit for bit; the original is left unchanged.
+
+        Parameters
+        ----------
+        model : plant.Pantograph
+            The pantograph to re-design on (e.g. a study's drawn truth).
+
+        Returns
+        -------
+        ForceEstimator
+            A new fitted estimator whose ``model_`` is ``model``.
+
+        Raises
+        ------
+        NotFittedError
+            If the estimator is not fitted.
+        TypeError
+            If ``model`` is not a :class:`plant.Pantograph`.
+        NotImplementedError
+            If the class has no ``_design_on`` step (the default for
+            third-party estimators; see the module docstring).
+        """
+        if not hasattr(self, "dt_"):
+            raise NotFittedError(f"{type(self).__name__} is not fitted: call fit(model, dt) "
+                                 f"before with_model()")
+        if not isinstance(model, Pantograph):
+            raise TypeError(f"model must be a plant.Pantograph, got {type(model).__name__}")
+        twin = copy.copy(self)  # _design_on assigns new attributes: the original keeps its own
+        twin._design_on(model, self.dt_, self.sensor_)
+        twin.model_ = model
+        return twin
+
     def estimate(self, acc, static_force: float, dt: float | None = None) -> Estimate:
         """Estimate the contact force from measured accelerations.
 
@@ -237,6 +294,11 @@ class ForceEstimator:
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
         raise NotImplementedError
+
+    def _design_on(self, model: Pantograph, dt: float, sensor: Accelerometer | None) -> None:
+        """Derive everything that depends on the model (the design step of ``fit``)."""
+        raise NotImplementedError(f"{type(self).__name__} does not implement with_model(): it "
+                                  f"has no _design_on(model, dt, sensor) design step")
 
     def _estimate(self, acc: np.ndarray, static_force: float) -> Estimate:
         raise NotImplementedError

@@ -357,6 +357,10 @@ class GaussianProcessLatentForce(ForceEstimator):
         self.length_scale_ = float(fixed_l)
         self.force_std_ = float(fixed_s)
         self.training_fit_ = {"length_scale": self.length_scale_, "force_std": self.force_std_}
+        self._design_on(model, dt, sensor)
+
+    def _design_on(self, model, dt, sensor):
+        # (ℓ, σ_f) are learned from the training record and kept; the joint model is the model's
         self.augmented_, self.kalman_ = self._design(model, dt, self.length_scale_,
                                                      self.force_std_, sensor=sensor)
         self.acc_noise_var_ = np.diag(self.augmented_.r)[:2].copy()

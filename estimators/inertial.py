@@ -172,14 +172,18 @@ class InertialCorrection(ForceEstimator):
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
-        fc = check.below_nyquist("highpass_hz", check.positive("highpass_hz", self.highpass_hz),
-                                 dt)
+        check.below_nyquist("highpass_hz", check.positive("highpass_hz", self.highpass_hz),
+                            dt)
         order = check.integer("highpass_order", self.highpass_order, 2)
         if order > 8:
             raise ValueError(f"highpass_order must be an integer in [2, 8], got {order!r}")
         if not isinstance(self.suspension, (bool, np.bool_)):
             raise ValueError(f"suspension must be True or False, got {self.suspension!r}")
+        self._design_on(model, dt, sensor)
 
+    def _design_on(self, model, dt, sensor):
+        # nothing is learned from data: the filters are the model's head mass and suspension
+        fc, order = float(self.highpass_hz), int(self.highpass_order)
         m, k, c = model.masses[-1], model.stiffness[-1], model.damping[-1]
         wc = 2.0 * np.pi * fc
         zeros, poles, gain = signal.butter(order, wc, btype="highpass", analog=True,

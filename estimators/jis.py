@@ -280,13 +280,20 @@ class JointInputStateEstimator(ForceEstimator):
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
-        corner = check.below_nyquist("corner", check.positive("corner", self.corner), dt)
-        zeta = check.positive("leak_damping", self.leak_damping)
-        sigma = (None if self.acc_noise_std is None
-                 else check.positive("acc_noise_std", self.acc_noise_std))
-        qn = check.non_negative("process_noise", self.process_noise)
+        check.below_nyquist("corner", check.positive("corner", self.corner), dt)
+        check.positive("leak_damping", self.leak_damping)
+        if self.acc_noise_std is not None:
+            check.positive("acc_noise_std", self.acc_noise_std)
+        check.non_negative("process_noise", self.process_noise)
         if not isinstance(self.unknown_start, (bool, np.bool_)):
             raise ValueError(f"unknown_start must be True or False, got {self.unknown_start!r}")
+        self._design_on(model, dt, sensor)
+
+    def _design_on(self, model, dt, sensor):
+        # nothing is learned from data: gains and covariances are the model's
+        corner, zeta = float(self.corner), float(self.leak_damping)
+        sigma = None if self.acc_noise_std is None else float(self.acc_noise_std)
+        qn = float(self.process_noise)
         a, b, c, d = model.matrices()
         n, ns = model.n, a.shape[0]
         phi, gam = zoh(a, b, dt)

@@ -424,12 +424,10 @@ class LuenbergerPSO(ForceEstimator):
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
-        a, _, c, _ = model.matrices()
         if self.poles is not None:
             # no tuning: the PSO parameters are not used and no record is simulated
-            self.lead_alpha_ = lead_alpha(sensor, dt)
-            self.poles_ = check_poles(self.poles, a.shape[0])
-            self.gain_ = place_observer(a, c, self.poles_)
+            self.poles_ = check_poles(self.poles, 2 * model.n)
+            self._design_on(model, dt, sensor)
             self.history_ = np.array([])
             self.nfev_ = 0
             self.cost_ = float("nan")
@@ -444,12 +442,17 @@ class LuenbergerPSO(ForceEstimator):
                             n_iter=self.n_iter, random_state=self.random_state)
         if not np.isfinite(res.fun):
             raise RuntimeError("PSO found no placeable pole set; widen freq_range/damping_range")
-        self.lead_alpha_ = lead_alpha(sensor, dt)
         self.poles_ = poles_from_vector(res.x, problem.n_real)
-        self.gain_ = place_observer(a, c, self.poles_)
+        self._design_on(model, dt, sensor)
         self.history_ = res.history
         self.nfev_ = res.nfev
         self.cost_ = res.fun
+
+    def _design_on(self, model, dt, sensor):
+        # the poles are what the PSO learned (kept); the gain placing them is the model's
+        a, _, c, _ = model.matrices()
+        self.lead_alpha_ = lead_alpha(sensor, dt)
+        self.gain_ = place_observer(a, c, self.poles_)
 
     # ------------------------------------------------------------- estimate
     def _filter(self) -> LinearFilter:

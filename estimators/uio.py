@@ -207,10 +207,15 @@ class UnknownInputObserver(ForceEstimator):
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
-        corner = check.below_nyquist("corner", check.non_negative("corner", self.corner), dt)
-        zeta = check.positive("leak_damping", self.leak_damping)
+        check.below_nyquist("corner", check.non_negative("corner", self.corner), dt)
+        check.positive("leak_damping", self.leak_damping)
         if not isinstance(self.unknown_start, (bool, np.bool_)):
             raise ValueError(f"unknown_start must be True or False, got {self.unknown_start!r}")
+        self._design_on(model, dt, sensor)
+
+    def _design_on(self, model, dt, sensor):
+        # nothing is learned from data: the whole observer is the model's (default poles too)
+        corner, zeta = float(self.corner), float(self.leak_damping)
         a, b, c, d = model.matrices()
         n = model.n
         abar, e, pi, cbar = decoupled_system(a, b, c, d)
