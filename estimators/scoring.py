@@ -19,7 +19,8 @@ module as ``studies.scoring``) and the tests.
 * :func:`convergence_time`: how long an estimator needs from the start of a
   record (switched on mid-run) before its error settles.
 * :func:`coverage`: the share of window samples where the truth lies inside
-  an estimator's own 95 % band.
+  an estimator's own 95 % band; with ``after`` (the convergence time) only
+  after the estimate has settled ("coverage after convergence").
 
 Conventions (filter first, window second; population σ; Pearson kurtosis;
 odd end extension) are those of :mod:`plant.statistics`, whose docstring
@@ -275,7 +276,8 @@ def convergence_time(truth, estimate, dt, window, *,
     return float((bad[-1] + 1) * dt)
 
 
-def coverage(truth, estimate, variance, window=None, *, z: float = COVERAGE_Z) -> float:
+def coverage(truth, estimate, variance, window=None, *, z: float = COVERAGE_Z,
+             after: float | None = None, dt: float | None = None) -> float:
     """Share of window samples where the truth lies inside the estimate's band.
 
     The band is ``estimate ± z·√variance`` (default the two-sided 95 %
@@ -284,6 +286,18 @@ def coverage(truth, estimate, variance, window=None, *, z: float = COVERAGE_Z) -
     calibrated estimator scores about 0.95; far less means an overconfident
     variance (or a mean error the variance does not own, e.g. a wrong F0
     prior), far more an over-cautious one.
+
+    **Coverage after convergence** (``after``): only the window's samples at
+    or after ``after`` seconds from the record's first sample (the switch-on)
+    count. The studies pass the estimate's :func:`convergence_time`, so the
+    figure says whether the band is right once the estimate has settled,
+    apart from the start-up, where a filter's variance still carries its wide
+    prior (the Kalman family's slowest mode decays over seconds). Why the
+    error's convergence and not the variance's: the scorer sees the variance
+    only as an array, not its steady state; the error's convergence time is
+    defined for every estimator, the same figure the reports show. A filter
+    whose variance is still above its steady state after the error settled
+    scores high here too, and that is what its docstring must explain.
 
     Parameters
     ----------
@@ -295,11 +309,16 @@ def coverage(truth, estimate, variance, window=None, *, z: float = COVERAGE_Z) -
         Samples evaluated.
     z : float
         Half-width of the band in standard deviations.
+    after : float, optional
+        Count only samples at ``t >= after`` (s from the first sample); needs
+        ``dt``. ``inf`` or a time past the window gives NaN (never settled).
+    dt : float, optional
+        Sample time (s), for ``after``.
 
     Returns
     -------
     float
-        Fraction in [0, 1].
+        Fraction in [0, 1]; NaN when ``after`` leaves no window sample.
     """
     truth, estimate = _pair(truth, estimate)
     var = _signal("variance", variance)
@@ -309,5 +328,13 @@ def coverage(truth, estimate, variance, window=None, *, z: float = COVERAGE_Z) -
         raise ValueError(f"variance must be >= 0, got {var[var < 0][0]!r} "
                          f"at sample {int(np.flatnonzero(var < 0)[0])}")
     mask = _window(window, truth.size)
+    if after is not None:
+        if dt is None:
+            raise ValueError("coverage(after=...) needs dt")
+        if np.isnan(after):
+            raise ValueError("after must be a time in s, got nan")
+        mask = mask & (np.arange(truth.size) * _dt(dt) >= after - 1e-9 * _dt(dt))
+        if not mask.any():
+            return float("nan")
     inside = np.abs(estimate - truth) <= z * np.sqrt(var)
     return float(inside[mask].mean())

@@ -20,6 +20,14 @@ For each draw of the batch:
    estimator of a draw sees the same draw, start and noise sequence), then
    every estimator's ``estimate(acc, F0 prior)`` scored over the report
    window after the 20 Hz low-pass (:mod:`estimators.scoring`).
+5. The oracle twin: the same fitted estimator re-designed on the drawn true
+   pantograph (``fitted.with_model(truth)``: same learned hyperparameters,
+   design on the truth) scores the same data; its dynamic NRMSE, mean error
+   and σ error are the ``*_twin`` columns (:data:`TWIN_COLUMNS`), NaN where
+   the twin cannot be built (no ``with_model``) or fails. Nominal minus twin
+   is what the model error costs the estimator; the twin score is what the
+   method itself costs. One design and one estimate per draw, sensor case and
+   estimator.
 
 An estimator that raises or returns non-finite values becomes a failure row
 with its message; the task goes on.
@@ -43,6 +51,8 @@ _ERRORS = {"nrmse_dynamic": "nrmse_dyn", "nrmse": "nrmse", "rmse": "rmse_N",
            "max_error": "max_err_N", "min_error": "min_err_N", "correlation": "corr",
            "band_0.5_2_nrmse": "band_0.5_2_nrmse", "band_2_5_nrmse": "band_2_5_nrmse",
            "band_5_10_nrmse": "band_5_10_nrmse", "band_10_20_nrmse": "band_10_20_nrmse"}
+#: Score columns of the oracle twin (:meth:`estimators.ForceEstimator.with_model`).
+TWIN_COLUMNS = ("nrmse_dyn_twin", "mean_err_N_twin", "std_err_pct_twin")
 _STATS = {"mean": "mean_N", "std": "std_N", "stat_max": "stat_max_N", "stat_min": "stat_min_N",
           "max": "max_N", "min": "min_N", "kurtosis": "kurtosis"}
 
@@ -221,12 +231,13 @@ def run_task(spec: TaskSpec, ctx: Context) -> TaskResult:
             coords = {"speed_kmh": spec.speed_kmh, "uncertainty_pct": spec.uncertainty_pct,
                       "draw": draw, "sensor_case": case.label}
             example = spec.uncertainty_pct == 0 and draw == 0
-            _score_case(out, spec, ctx, case, data, coords, head_err, example)
+            _score_case(out, spec, ctx, case, data, coords, head_err, example, panto)
     out.wall_s = time.perf_counter() - t0
     return out
 
 
-def _score_case(out: TaskResult, spec, ctx, case, data, coords, head_err, example) -> None:
+def _score_case(out: TaskResult, spec, ctx, case, data, coords, head_err, example,
+                panto) -> None:
     truth_stats = statistics(data.force, data.dt, window=data.in_window)
     truth = {f"truth_{v}": getattr(truth_stats, k) for k, v in _STATS.items()}
     truth["truth_loss_pct"] = truth_stats.loss_of_contact_pct
@@ -242,7 +253,7 @@ def _score_case(out: TaskResult, spec, ctx, case, data, coords, head_err, exampl
             if fitted.estimator is None:
                 raise FitFailed(fitted.error)
             est = fitted.estimator.estimate(data.acc, prior)
-            scores = _scores(data, est)
+            scores = _scores(data, est) | _twin_scores(data, fitted.estimator, panto, prior)
         except Exception as exc:  # an estimator's failure is a result, not a crash
             msg = str(exc).splitlines()[0] if str(exc) else ""
             out.failures.append(coords | {"task_key": spec.key, "label": label,
@@ -266,6 +277,25 @@ class NonFiniteEstimate(ValueError):
     """An estimator returned NaN or infinite forces or variances."""
 
 
+def _twin_scores(data, estimator, panto: Pantograph, prior: float) -> dict:
+    """The ``*_twin`` columns: the estimator re-designed on the truth, on the same data.
+
+    NaN when the twin cannot be built or estimated (a class without
+    ``with_model``, a design that fails on the drawn model, non-finite
+    forces): the nominal row still counts.
+    """
+    try:
+        force = np.asarray(estimator.with_model(panto).estimate(data.acc, prior).force,
+                           dtype=float)
+    except Exception:  # a twin that cannot be built is a missing figure, not a failure
+        return dict.fromkeys(TWIN_COLUMNS, float("nan"))
+    if force.shape != data.force.shape or not np.isfinite(force).all():
+        return dict.fromkeys(TWIN_COLUMNS, float("nan"))
+    e = errors(data.force, force, data.dt, window=data.in_window, bands=())
+    return {"nrmse_dyn_twin": e["nrmse_dynamic"], "mean_err_N_twin": e["mean_error"],
+            "std_err_pct_twin": 100.0 * (e["std_ratio"] - 1.0)}
+
+
 def _scores(data, est) -> dict:
     force = np.asarray(est.force, dtype=float)
     if force.shape != data.force.shape:
@@ -283,10 +313,13 @@ def _scores(data, est) -> dict:
     row["convergence_s"] = convergence_time(data.force, force, data.dt, win)
     var = est.variance
     if var is None:
-        row["coverage95"] = float("nan")
+        row["coverage95"] = row["coverage95_conv"] = float("nan")
     else:
         var = np.asarray(var, dtype=float)
         if not np.isfinite(var).all():
             raise NonFiniteEstimate("non-finite variance")
         row["coverage95"] = coverage(data.force, force, var, win)
+        # after the estimate's own convergence time (NaN if it never settles in the window)
+        row["coverage95_conv"] = coverage(data.force, force, var, win,
+                                          after=row["convergence_s"], dt=data.dt)
     return row

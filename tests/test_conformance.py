@@ -203,7 +203,9 @@ def plugin_class():
 def test_plugin_example_passes_check_estimator(plugin_class):
     h = Harness(plugin_class)
     result = run_checks(h)
-    assert {k: v for k, v in result.items() if v != "passed"} == {}
+    # no _design_on step: the twin checks are skipped (the default for third parties)
+    assert {k for k, v in result.items() if v != "passed"} == TWIN_CHECKS
+    assert all(result[k].startswith("skipped: with_model is not implemented") for k in TWIN_CHECKS)
     # measured 0.46 (seed) and 0.49 (benchmark-3mass): under the plugin default 0.7
     assert h.scores["seed"] < 0.55 and h.scores["benchmark-3mass"] < 0.6
 
@@ -218,7 +220,23 @@ def test_readme_example_passes_check_estimator(monkeypatch):
     module = types.ModuleType("readme_example")
     monkeypatch.setitem(sys.modules, "readme_example", module)
     exec(compile(code, "README.md", "exec"), module.__dict__)
-    assert set(check_estimator(module.MyEstimator).values()) == {"passed"}
+    result = check_estimator(module.MyEstimator)
+    assert {k for k, v in result.items() if v != "passed"} == TWIN_CHECKS
+
+
+def test_with_model_default_raises_and_engine_gets_nan(plugin_class):
+    """Without a _design_on step: NotImplementedError naming the class, after the fit check."""
+    from estimators import NotFittedError
+
+    model = Pantograph.preset("seed")
+    with pytest.raises(NotFittedError):
+        plugin_class().with_model(model)
+    fitted = plugin_class().fit(model, 1e-3)
+    with pytest.raises(NotImplementedError, match="LeastSquaresInertia does not implement "
+                                                  "with_model"):
+        fitted.with_model(model)
+    with pytest.raises(TypeError, match="plant.Pantograph"):
+        InertialCorrection().fit(model, 1e-3).with_model("seed")
 
 
 # ----------------------------------------------------------- broken toys
@@ -461,6 +479,49 @@ class SwallowsSensor(InertialCorrection):
         return super().fit(model, dt, training)
 
 
+class TwinInPlace(InertialCorrection):
+    """with_model writes the new design into the arrays it shares with the original."""
+
+    def _design_on(self, model, dt, sensor):
+        old = getattr(self, "inertia_sos_", None)
+        super()._design_on(model, dt, sensor)
+        if old is not None:
+            old[...] = self.inertia_sos_
+            self.inertia_sos_ = old
+
+
+class TwinRounds(InertialCorrection):
+    """with_model re-designs on a model re-read with 9 significant digits (not bit for bit)."""
+
+    def with_model(self, model):
+        from dataclasses import replace
+
+        rounded = replace(model, masses=tuple(m * (1 + 1e-9) for m in model.masses))
+        twin = super().with_model(rounded)
+        twin.model_ = model
+        return twin
+
+
+class TwinKeepsDesign(InertialCorrection):
+    """_design_on designs once: a twin keeps the nominal filters."""
+
+    def _design_on(self, model, dt, sensor):
+        if not hasattr(self, "inertia_sos_"):
+            super()._design_on(model, dt, sensor)
+
+
+class TwinBeforeFit(InertialCorrection):
+    """with_model answers before fit() (with an assumed 1 ms)."""
+
+    def with_model(self, model):
+        import copy
+
+        twin = copy.copy(self)
+        twin._design_on(model, getattr(self, "dt_", 1e-3), getattr(self, "sensor_", None))
+        twin.model_ = model
+        return twin
+
+
 BROKEN: dict[type, set[str]] = {
     TrivialPrior: {"nominal_accuracy", "ood_accuracy"},
     NoDefault: {"default_constructible"},
@@ -494,7 +555,14 @@ BROKEN: dict[type, set[str]] = {
     NonCausal: {"online_is_causal"},
     IgnoresPrior: {"prior_shift"},
     TrainsOnScoringSeed: {"no_training_on_scoring_seed"},
+    TwinInPlace: {"with_model_leaves_original"},
+    TwinRounds: {"with_model_reproduces", "with_model_redesigns"},
+    TwinKeepsDesign: {"with_model_redesigns"},
+    TwinBeforeFit: {"not_fitted_error"},
 }
+
+#: The checks a class without a _design_on step skips (the documented default).
+TWIN_CHECKS = {"with_model_reproduces", "with_model_leaves_original", "with_model_redesigns"}
 
 
 def test_every_check_is_broken_by_some_toy():

@@ -25,7 +25,9 @@ The checks, by job:
   repeatability, determinism, pickling, rejection of bad input, causality of
   online estimators, the F0 prior — on the fits with and without the sensor;
 * :mod:`~estimators.checks.accuracy` — dynamic NRMSE on in-distribution and
-  out-of-distribution records (:mod:`~estimators.checks.records`).
+  out-of-distribution records (:mod:`~estimators.checks.records`);
+* :mod:`~estimators.checks.twin` — the oracle twin ``with_model``: bit for
+  bit on the nominal model, the original left alone, a real re-design.
 
 A :class:`Harness` (:mod:`~estimators.checks._harness`) holds one class under
 test and caches its fits and records. This package is not imported by
@@ -39,7 +41,7 @@ from collections.abc import Callable, Iterable, Mapping
 from plant import Pantograph
 
 from ..scoring import dynamic_nrmse
-from . import accuracy, contract, numerics
+from . import accuracy, contract, numerics, twin
 from ._harness import (
     ACCURACY_PRESETS,
     CONTRACT_SAMPLES,
@@ -72,7 +74,8 @@ CHECKS: dict[str, Callable[[Harness], None]] = {
         numerics.check_rejects_non_finite, numerics.check_rejects_wrong_shape,
         numerics.check_rejects_bad_arguments, numerics.check_online_is_causal,
         numerics.check_prior_shift, accuracy.check_nominal_accuracy,
-        accuracy.check_ood_accuracy,
+        accuracy.check_ood_accuracy, twin.check_with_model_reproduces,
+        twin.check_with_model_leaves_original, twin.check_with_model_redesigns,
     )
 }
 CHECK_NAMES: tuple[str, ...] = tuple(CHECKS)

@@ -115,9 +115,11 @@ def check_tags_complete(h: Harness) -> None:
 
 
 def check_not_fitted_error(h: Harness) -> None:
-    """estimate() before fit() (and on a clone of a fitted one) raises NotFittedError."""
+    """estimate() and with_model() before fit() (and on a clone of a fitted one) raise."""
     expect_error(NotFittedError, lambda: h.new().estimate(h.acc, h.f0),
                  "estimate() before fit()")
+    expect_error(NotFittedError, lambda: h.new().with_model(h.model),
+                 "with_model() before fit()")
     expect_error(NotFittedError, lambda: h.fitted().clone().estimate(h.acc, h.f0),
                  "estimate() on clone() of a fitted estimator")
 
