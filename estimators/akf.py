@@ -114,6 +114,34 @@ through that lag. Measured on the same records: the estimate advanced by
 without an anti-alias filter (same noise) 0.022 / 0.021; the smoother
 (``akf-rts``), which sees the samples after ``t``, 0.004 / 0.002.
 
+The oracle twin (:meth:`~estimators.base.ForceEstimator.with_model`) keeps
+``force_rw_std`` (and a given ``dummy_std``) and re-designs the filter on
+the given model; the default dummy, a force (``200 N / k_N``), is
+re-derived from that model's ``k_N``.
+
+What the variance is
+--------------------
+``Estimate.variance`` is the filtered posterior variance of ``p_k = P_k -
+F0`` given the accelerations (and dummy zeros) up to sample k, under the
+model: the nominal pantograph taken as exact, the random-walk force of
+intensity ``force_rw_std²``, the wide prior at switch-on and white noise of
+the data-sheet level. It owns neither model error nor a wrong F0. Measured
+with ``benchmarks/bench_coverage.py`` (95 % coverage over the window, then
+after the variance settled within 10 % of its window minimum, then the
+error's RMS over the predicted σ there), on the ``seed`` / ``benchmark-3mass``
+conformance records (fitted without a sensor, after the 2 s run-in) and on
+the EN 50318 replay at 250 / 300 km/h with the exact model (told the
+sensor, switched on 2 s before the window): window 1.00 / 1.00 / 0.999 /
+0.976, after convergence 1.00 / 1.00 / 0.992 / 0.945, ratio 0.53 / 0.55 /
+0.80 / 0.97. Over-cautious, and why: the random walk puts its uncertainty at
+low frequency (a 1/f² spectrum) where the accelerations see nothing and the
+scored forces have no power (the conformance force is flat 0.3-20 Hz; the
+catenary force's mean is F0), so the slow part widens the band; the record
+whose force has the most power at low frequency relative to the random
+walk's (EN 50318 at 300 km/h) is the one in the target. Over a 20 s record
+σ falls from 28 N in the first second (the switch-on prior) to 4.4 N; in a
+window starting 2 s after the switch-on it is still above its steady state.
+
 Assumptions
 -----------
 Linear nominal model known exactly; white accelerometer noise (the data

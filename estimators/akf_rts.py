@@ -52,6 +52,24 @@ N/sqrt(s)), measured with ``benchmarks/bench_tuning.py``; it adds 0.14-0.25 s to
 a 20 s record, which the robustness study (thousands of records in a
 5-minute budget) cannot afford, so the default stays.
 
+The oracle twin (:meth:`~estimators.base.ForceEstimator.with_model`) is
+that of :mod:`estimators.akf` with the smoother.
+
+What the variance is
+--------------------
+``Estimate.variance`` is the smoothed posterior variance of ``p_k = P_k -
+F0`` given the whole record, under the model of :mod:`estimators.akf`
+(nominal pantograph exact, random-walk force, wide prior, data-sheet noise).
+Measured with ``benchmarks/bench_coverage.py`` on the ``seed`` /
+``benchmark-3mass`` conformance records and the EN 50318 replay at 250 /
+300 km/h with the exact model: 95 % coverage 1.00 on all four, over the
+window and after the variance settled; the error's RMS is 0.46 / 0.59 /
+0.37 / 0.32 of the predicted σ. Over-cautious, and why: the smoother removes
+most of the filter's high-frequency error, so what is left of the variance
+is the random walk's slow part, which the accelerations cannot see (only the
+dummy pins it) and which the scored forces do not have (see
+:mod:`estimators.akf`).
+
 Assumptions and known failure modes
 -----------------------------------
 As :mod:`estimators.akf`, and: offline only (the whole record is needed);

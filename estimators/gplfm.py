@@ -99,6 +99,25 @@ frequencies), and the slow wander the Matérn prior causes is invisible to
 the likelihood. Record tuning adds 0.18-0.30 s to a 20 s record at 1 kHz
 (two runs on a shared 2-core machine).
 
+The oracle twin (:meth:`~estimators.base.ForceEstimator.with_model`) keeps
+the fitted ``(ℓ, σ_f)`` (learned on the training record of the nominal
+model) and re-designs the joint model, prior and smoother on the given model.
+
+What the variance is
+--------------------
+``Estimate.variance`` is the smoothed posterior variance of ``p_k = P_k -
+F0`` given the whole record, under the model: nominal pantograph exact, the
+Matérn force with the fitted ``(ℓ, σ_f)``, its stationary prior at the
+switch-on, data-sheet noise. Measured with ``benchmarks/bench_coverage.py``
+on the ``seed`` / ``benchmark-3mass`` conformance records and the EN 50318
+replay at 250 / 300 km/h with the exact model: 95 % coverage 1.00 on all
+four, over the window and after the variance settled; the error's RMS is
+0.17 / 0.17 / 0.31 / 0.43 of the predicted σ. Over-cautious, and why: the
+Matérn prior's spectrum is flat below ``1/ℓ``, so much of its σ_f² lies at
+0.02-0.3 Hz, which the accelerations cannot see (double zero at s = 0) and
+the posterior therefore keeps, while the scored forces have no power there
+(first known failure mode below).
+
 Assumptions
 -----------
 Linear nominal model known exactly; white accelerometer noise and the given

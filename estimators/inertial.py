@@ -39,6 +39,11 @@ between pantograph and overhead contact line (inertial correction of the
 measured force by the head mass times its acceleration); here the force
 sensor is replaced by the modelled head suspension force.
 
+No variance: ``Estimate.variance`` is ``None`` (a fixed filter without a
+noise model). Nothing is learned from data, so the oracle twin
+(:meth:`~estimators.base.ForceEstimator.with_model`) is the same correction
+with the given model's head mass and suspension.
+
 Assumptions
 -----------
 Only the head mass, head suspension spring and damper of the nominal model

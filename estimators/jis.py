@@ -33,8 +33,28 @@ tests check that this equals the recursion run from P⁻ = 0 (~2.5·10⁴ steps)
 when ``process_noise = 0``.
 The time-varying transient from a known initial state is not reproduced; it
 is over within the run-in (the unknown start is handled below).
-``Estimate.variance`` is the converged model-based P^d (N²): it does not
-include the regularisation bias below.
+
+The oracle twin (:meth:`~estimators.base.ForceEstimator.with_model`):
+nothing is learned from data, so it is the estimator designed on the given
+model.
+
+What the variance is (and why no band is offered)
+-------------------------------------------------
+``Estimate.variance`` is ``None``. The converged model-based P^d is kept
+as ``force_variance_`` (N²): the variance of the noise-driven part of the
+input error under the model (white accelerometer noise through the weighted
+least-squares input estimate ``M``), nothing else. It leaves out the errors
+that dominate the estimate: the leak's loss of the force below a few times
+the corner (with its ``2 ζ_c f_c / f`` phase tail), the residual of the
+lead that approximates the anti-alias filter, the ZOH model of a force
+that varies between samples, and the least-squares switch-on estimate. These
+are functions of the unknown force, not noise: without a prior on the force
+spectrum (this estimator has none) they have no variance, so a band built
+from P^d alone is not a 95 % band. Measured with
+``benchmarks/bench_coverage.py`` when P^d was returned as the variance: 95 %
+coverage 0.37 / 0.50 on the ``seed`` / ``benchmark-3mass`` conformance
+records and 0.25 / 0.26 on the EN 50318 replay at 250 / 300 km/h with the
+exact model, the error's RMS 2.9-3.1 and 5.3-5.7 times ``√P^d``.
 
 Regularisation of the marginal mode
 -----------------------------------
@@ -99,7 +119,8 @@ Assumptions and known failure modes
   order dt·dP/dt in the state propagation (small at 1 kHz).
 - Model errors in m_N, k_N, c_N enter the force one to one (through the
   feedthrough), as for every model-based inversion.
-- The variance output assumes the model and the noise levels are right.
+- ``force_variance_`` assumes the model and the noise levels are right and
+  owns the noise part of the error only (above): no band is returned.
 - A constant accelerometer bias becomes a constant force offset through the
   leak (as in :mod:`estimators.uio`; measured 3-8 N for 0.01 m/s²).
 - The anti-alias filter is approximated by a lead, not modelled (above);
@@ -251,7 +272,9 @@ class JointInputStateEstimator(ForceEstimator):
     state_gain_ : ndarray, shape (2N, 2)
         Converged K.
     force_variance_ : float
-        Converged model-based variance of the force estimate (N²).
+        Converged model-based variance of the force estimate (N²): the
+        noise-driven part only, without the leak, lead and start-up biases,
+        so not returned as ``Estimate.variance`` (see the module docstring).
     n_iter_ : int
         Steps of the gain recursion until convergence.
     chain_ : ndarray, shape (2N, 2)
@@ -339,6 +362,5 @@ class JointInputStateEstimator(ForceEstimator):
         if self.unknown_start:
             p = startup_correction(p, startup_responses(f, h[:1], self.chain_, acc.shape[0],
                                                         self.dt_))
-        n = acc.shape[0]
-        return Estimate(force=static_force + p, states=out[:, 1:],
-                        variance=np.full(n, self.force_variance_))
+        # no variance: P^d leaves out the biases that dominate the error (module docstring)
+        return Estimate(force=static_force + p, states=out[:, 1:])

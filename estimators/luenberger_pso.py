@@ -153,6 +153,13 @@ poles in Hz and damping, and exact discretisation keeps them exactly
 delay a zero-order hold puts on the measurements (3.6° at 20 Hz at 1 kHz).
 The filter is causal: x̂_k uses samples up to k.
 
+No variance: ``Estimate.variance`` is ``None`` (a deterministic observer
+has no noise model; its error is the band-pass compromise below).
+
+The oracle twin (:meth:`~estimators.base.ForceEstimator.with_model`) keeps
+the PSO's poles (what ``fit`` learned from training data) and places them
+on the given model; ``cost_`` stays the training cost of the fitted model.
+
 Assumptions and known failure modes
 -----------------------------------
 - P is an *unmodelled disturbance*: ``e' = (A - LC) e + (B - LD) P``. No

@@ -19,8 +19,8 @@ module as ``studies.scoring``) and the tests.
 * :func:`convergence_time`: how long an estimator needs from the start of a
   record (switched on mid-run) before its error settles.
 * :func:`coverage`: the share of window samples where the truth lies inside
-  an estimator's own 95 % band; with ``after`` (the convergence time) only
-  after the estimate has settled ("coverage after convergence").
+  an estimator's own 95 % band; with ``after`` only after the variance has
+  settled (:func:`variance_settled_time`: "coverage after convergence").
 
 Conventions (filter first, window second; population σ; Pearson kurtosis;
 odd end extension) are those of :mod:`plant.statistics`, whose docstring
@@ -53,9 +53,9 @@ from plant.statistics import (
 
 __all__ = [
     "DEFAULT_BANDS", "DEFAULT_CUTOFF_HZ", "FILTER_ORDER", "PAD_PERIODS", "ZERO_SIGMA_RTOL",
-    "CONVERGENCE_RMS_WINDOW_S", "CONVERGENCE_FACTOR", "COVERAGE_Z",
+    "CONVERGENCE_RMS_WINDOW_S", "CONVERGENCE_FACTOR", "COVERAGE_Z", "VARIANCE_SETTLED_RTOL",
     "Statistics", "bandpass", "lowpass", "statistics", "window_mask",
-    "errors", "dynamic_nrmse", "convergence_time", "coverage",
+    "errors", "dynamic_nrmse", "convergence_time", "coverage", "variance_settled_time",
 ]
 
 #: Length of the moving-RMS window of :func:`convergence_time` (s).
@@ -64,6 +64,9 @@ CONVERGENCE_RMS_WINDOW_S = 0.5
 CONVERGENCE_FACTOR = 1.5
 #: Half-width of the two-sided 95 % Gaussian band in standard deviations (:func:`coverage`).
 COVERAGE_Z = 1.959963984540054
+#: A variance within this fraction of its settled value counts as settled
+#: (:func:`variance_settled_time`, the coverage after convergence).
+VARIANCE_SETTLED_RTOL = 0.1
 
 
 def _pair(truth, estimate) -> tuple[np.ndarray, np.ndarray]:
@@ -276,6 +279,56 @@ def convergence_time(truth, estimate, dt, window, *,
     return float((bad[-1] + 1) * dt)
 
 
+def variance_settled_time(variance, dt, window=None, *,
+                          rtol: float = VARIANCE_SETTLED_RTOL) -> float:
+    """Seconds from the first sample until an estimate's variance has settled.
+
+    The first instant of the ``window`` at which the variance is within
+    ``rtol`` (10 %) of its settled value, taken as its minimum over the
+    window: a Kalman filter's variance falls from its start-up prior towards
+    its steady state, a smoother's is lowest inside the record and rises
+    towards the filtered value at both ends, a constant one is settled from
+    the window's start. The samples from this instant on are those of the
+    coverage after convergence (``coverage(..., after=...)``).
+
+    Why the variance and not the error (:func:`convergence_time`): the band
+    is the variance's claim, and the variance converges on its own schedule
+    (the ``akf`` band is 2-3 times its steady state when its error has long
+    settled); and the error's moving RMS fluctuates with the force content,
+    so its convergence time can land late in a record whose estimate settled
+    early (measured: 18.7 s into a 20 s conformance record for ``akf``).
+    Limitation: the scorer sees only the array, so a filter still converging
+    at the window's end has a minimum above its true steady state, and its
+    settled part is the window's last stretch, where its band is still wider
+    than the steady-state one.
+
+    Parameters
+    ----------
+    variance : array_like, shape (n,)
+        Variance of the estimate (N²), >= 0.
+    dt : float
+        Sample time (s).
+    window : None, slice or ndarray of bool, optional
+        The report window (must not be empty).
+    rtol : float
+        Allowed relative excess over the settled value (default 0.1).
+
+    Returns
+    -------
+    float
+        Time of the first settled window sample (s from the record's start).
+    """
+    dt = _dt(dt)
+    var = _signal("variance", variance)
+    mask = _window(window, var.size)
+    if not mask.any():
+        raise ValueError("window is empty")
+    if not rtol >= 0:
+        raise ValueError(f"rtol must be >= 0, got {rtol!r}")
+    settled = mask & (var <= (1.0 + rtol) * var[mask].min())
+    return float(np.flatnonzero(settled)[0] * dt)
+
+
 def coverage(truth, estimate, variance, window=None, *, z: float = COVERAGE_Z,
              after: float | None = None, dt: float | None = None) -> float:
     """Share of window samples where the truth lies inside the estimate's band.
@@ -289,15 +342,11 @@ def coverage(truth, estimate, variance, window=None, *, z: float = COVERAGE_Z,
 
     **Coverage after convergence** (``after``): only the window's samples at
     or after ``after`` seconds from the record's first sample (the switch-on)
-    count. The studies pass the estimate's :func:`convergence_time`, so the
-    figure says whether the band is right once the estimate has settled,
-    apart from the start-up, where a filter's variance still carries its wide
-    prior (the Kalman family's slowest mode decays over seconds). Why the
-    error's convergence and not the variance's: the scorer sees the variance
-    only as an array, not its steady state; the error's convergence time is
-    defined for every estimator, the same figure the reports show. A filter
-    whose variance is still above its steady state after the error settled
-    scores high here too, and that is what its docstring must explain.
+    count. The studies pass :func:`variance_settled_time`, the first instant
+    of the window at which the estimator's own variance is within 10 % of
+    its settled value, so the figure says whether the band is right once the
+    filter has forgotten its wide start-up prior (the Kalman family's slowest
+    mode decays over seconds), apart from the start-up.
 
     Parameters
     ----------

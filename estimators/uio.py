@@ -119,6 +119,14 @@ insensitive to it (measured: ``min_damping`` 0.05-0.95 changes the mean
 Discretisation: exact first-order hold on the measurements, as in
 :mod:`estimators.luenberger_pso`. Causal.
 
+No variance: ``Estimate.variance`` is ``None``. A deterministic observer has
+no noise model to give one, and its error is dominated by the leak and the
+lead compensation, which are functions of the force, not noise.
+
+The oracle twin (:meth:`~estimators.base.ForceEstimator.with_model`):
+nothing is learned from data, so the twin is the observer designed on the
+given model, default poles included.
+
 Assumptions and known failure modes
 -----------------------------------
 - Exact decoupling needs the model: errors in m_N, k_N, c_N enter the force

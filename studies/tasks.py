@@ -40,7 +40,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from estimators.scoring import convergence_time, coverage, errors, statistics
+from estimators.scoring import (
+    convergence_time,
+    coverage,
+    errors,
+    statistics,
+    variance_settled_time,
+)
 from plant.drive import measure, window_start_s
 from plant.pantograph import Pantograph
 
@@ -319,7 +325,7 @@ def _scores(data, est) -> dict:
         if not np.isfinite(var).all():
             raise NonFiniteEstimate("non-finite variance")
         row["coverage95"] = coverage(data.force, force, var, win)
-        # after the estimate's own convergence time (NaN if it never settles in the window)
-        row["coverage95_conv"] = coverage(data.force, force, var, win,
-                                          after=row["convergence_s"], dt=data.dt)
+        # once the variance has settled (within 10 % of its window minimum)
+        row["coverage95_conv"] = coverage(data.force, force, var, win, dt=data.dt,
+                                          after=variance_settled_time(var, data.dt, win))
     return row

@@ -429,7 +429,8 @@ def test_jis_recovers_a_sinusoid_and_is_stable(models, jis_fitted, name):
     f = est.system_[0]
     assert np.max(np.abs(np.linalg.eigvals(f))) < 1.0
     assert out.states.shape == (acc.shape[0], 2 * model.n)
-    assert np.all(out.variance > 0) and np.all(np.isfinite(out.variance))
+    # no band: P^d owns only the noise part of the error (jis module docstring)
+    assert out.variance is None and 0 < est.force_variance_ < np.inf
 
 
 def test_jis_riccati_start_equals_plain_recursion(models, jis_fitted):
