@@ -116,7 +116,13 @@ four, over the window and after the variance settled; the error's RMS is
 Matérn prior's spectrum is flat below ``1/ℓ``, so much of its σ_f² lies at
 0.02-0.3 Hz, which the accelerations cannot see (double zero at s = 0) and
 the posterior therefore keeps, while the scored forces have no power there
-(first known failure mode below).
+(first known failure mode below). The formula itself is right: on eight 20 s
+records drawn from its own model (Matérn 5/2, ℓ = 0.057 s, σ_f = 30 N,
+through ``seed``, 0.05 m/s² noise; ``tests/test_coverage.py``) the error
+variance is 0.92 of the predicted one and the coverage 0.84-1.00 per record
+(mean 0.98). Under that model almost all of the error variance lies below
+0.5 Hz (99.8 % on one such record), so one record's coverage rests on a
+handful of independent excursions: read it over many draws.
 
 Assumptions
 -----------

@@ -309,7 +309,7 @@ def variance_settled_time(variance, dt, window=None, *,
     dt : float
         Sample time (s).
     window : None, slice or ndarray of bool, optional
-        The report window (must not be empty).
+        The report window (at least 2 samples).
     rtol : float
         Allowed relative excess over the settled value (default 0.1).
 
@@ -321,8 +321,6 @@ def variance_settled_time(variance, dt, window=None, *,
     dt = _dt(dt)
     var = _signal("variance", variance)
     mask = _window(window, var.size)
-    if not mask.any():
-        raise ValueError("window is empty")
     if not rtol >= 0:
         raise ValueError(f"rtol must be >= 0, got {rtol!r}")
     settled = mask & (var <= (1.0 + rtol) * var[mask].min())
