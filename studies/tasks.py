@@ -259,16 +259,18 @@ def _score_case(out: TaskResult, spec, ctx, case, data, coords, head_err, exampl
             if fitted.estimator is None:
                 raise FitFailed(fitted.error)
             est = fitted.estimator.estimate(data.acc, prior)
-            scores = _scores(data, est) | _twin_scores(data, fitted.estimator, panto, prior)
+            scores = _scores(data, est)
         except Exception as exc:  # an estimator's failure is a result, not a crash
             msg = str(exc).splitlines()[0] if str(exc) else ""
             out.failures.append(coords | {"task_key": spec.key, "label": label,
                                           "message": f"{type(exc).__name__}: {msg}"})
             continue
+        wall = time.perf_counter() - t0  # the estimator's own cost, without its twin
         out.rows.append(coords | {
             "label": label, "sensor_told": case.told, "estimator": fitted.name,
             "online": fitted.online, "head_mass_err_pct": head_err, "task_key": spec.key,
-        } | scores | truth | {"wall_s": time.perf_counter() - t0})
+        } | scores | _twin_scores(data, fitted.estimator, panto, prior) | truth
+            | {"wall_s": wall})
         if example:
             out.series_estimate.append({"speed_kmh": spec.speed_kmh, "sensor_case": case.label,
                                         "label": label, "estimate": est.force,

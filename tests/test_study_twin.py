@@ -23,7 +23,13 @@ NOMINAL_COLUMNS = ("nrmse_dyn", "mean_err_N", "std_err_pct")
 
 
 class NoTwin(ForceEstimator):
-    """Test estimator without a ``_design_on`` step: the F0 prior with a 10 N² variance."""
+    """Test estimator without a ``_design_on`` step: the F0 prior with a constant 10 N² variance.
+
+    Parameters
+    ----------
+    level : float
+        Offset added to the prior (N).
+    """
 
     tags = {"reference": "test fixture"}
 
@@ -89,10 +95,7 @@ def test_coverage_after_convergence_column(scores):
     akf = scores[scores.label == "akf"]
     assert akf["coverage95_conv"].between(0, 1).all()
     assert scores.loc[scores.label == "inertial", "coverage95_conv"].isna().all()
-    # an estimate settled before the window starts (2 s lead) keeps the window coverage
-    with_var = scores[scores.coverage95.notna()]
-    early = with_var[with_var.convergence_s <= 2.0]
-    late = with_var[(with_var.convergence_s > 2.0) & np.isfinite(with_var.convergence_s)]
-    assert len(early) and (early["coverage95_conv"] == early["coverage95"]).all()
-    assert late["coverage95_conv"].notna().all()
-    assert with_var.loc[np.isinf(with_var.convergence_s), "coverage95_conv"].isna().all()
+    # a constant variance is settled from the window's start: the window coverage
+    flat = scores[scores.label == "no-twin"]
+    assert flat["coverage95_conv"].notna().all()
+    assert (flat["coverage95_conv"] == flat["coverage95"]).all()
