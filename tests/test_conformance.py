@@ -546,8 +546,12 @@ BROKEN: dict[type, set[str]] = {
     SensorTagLies: {"sensor_contract"},
     HidesSensorUse: {"sensor_contract"},
     SwallowsSensor: {"sensor_contract"},
-    RandomFit: {"deterministic", "sensor_contract"},  # its sensor fit differs by chance too
-    CountsCalls: {"estimate_is_repeatable", "pickle_round_trip"},
+    # its sensor fit differs by chance too, and so does the twin's design from the fit's
+    RandomFit: {"deterministic", "sensor_contract", "with_model_reproduces",
+                "with_model_redesigns"},
+    # every comparison of two estimates sees the call count
+    CountsCalls: {"estimate_is_repeatable", "pickle_round_trip", "with_model_reproduces",
+                  "with_model_leaves_original", "with_model_redesigns"},
     Unpicklable: {"pickle_round_trip"},
     AcceptsNaN: {"rejects_non_finite"},
     AcceptsOneChannel: {"rejects_wrong_shape"},

@@ -44,9 +44,6 @@ class NoTwin(ForceEstimator):
         return Estimate(force=np.full(n, static_force + self.level), variance=np.full(n, 10.0))
 
 
-if "test-no-twin" not in estimators.names():
-    estimators.register("test-no-twin", NoTwin)
-
 CONFIG = """
 kind = "robustness"
 estimators = ["akf", "uio", "jis", "inertial", { name = "test-no-twin", label = "no-twin" }]
@@ -61,6 +58,8 @@ batch_draws = 3
 
 @pytest.fixture(scope="module")
 def scores(tmp_path_factory):
+    if "test-no-twin" not in estimators.names():  # here, not at import: the plugin
+        estimators.register("test-no-twin", NoTwin)  # conformance test lists names at import
     path = tmp_path_factory.mktemp("cfg") / "twin.toml"
     path.write_text(textwrap.dedent(CONFIG), encoding="utf-8")
     out = tmp_path_factory.mktemp("twin")

@@ -36,8 +36,18 @@ TWIN_PERTURBATION = 0.10
 
 
 def _snapshot(est) -> dict:
-    """Each attribute's pickle: equal bytes for equal contents, so in-place changes show."""
-    return {k: pickle.dumps(v) for k, v in vars(est).items()}
+    """Each attribute's pickle: equal bytes for equal contents, so in-place changes show.
+
+    An attribute that does not pickle (``pickle_round_trip`` reports it) is
+    kept by identity.
+    """
+    out = {}
+    for k, v in vars(est).items():
+        try:
+            out[k] = pickle.dumps(v)
+        except Exception:
+            out[k] = ("not picklable", id(v))
+    return out
 
 
 def _twin(h: Harness, est, model):
@@ -85,6 +95,7 @@ def check_with_model_redesigns(h: Harness) -> None:
         assert np.isfinite(got.force).all() and got.force.shape == (h.acc.shape[0],), \
             "with_model(+10 % model) gives a wrong-shaped or non-finite estimate"
         return
-    fresh = h.new().fit(other, h.dt, sensor=h.sensor)
+    fresh = h.new()
+    fresh.fit(other, h.dt, sensor=h.sensor)
     diff = outputs_equal(got, fresh.estimate(h.acc, h.f0))
     assert diff is None, f"learns nothing from data, yet with_model(m) differs from fit(m): {diff}"
