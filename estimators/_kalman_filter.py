@@ -231,6 +231,51 @@ def _correction_blocked(ss: KalmanDesign, nu_w, index: int | None):
     return corr, var
 
 
+def _whitening(ss: KalmanDesign):
+    """``S_w`` (scaled innovation covariance) and the inverse of its Cholesky factor."""
+    sw = ss.S / np.outer(ss.w, ss.w)
+    chol = linalg.cholesky(0.5 * (sw + sw.T), lower=True)
+    return sw, linalg.solve_triangular(chol, np.eye(len(sw)), lower=True)
+
+
+def _kernel_filter(ss: KalmanDesign, basis, z, x0w, index, columns):
+    """The exact filter by the compiled loop (:func:`~estimators._kalman_kernels.forward`).
+
+    In the modal basis ``A = V Λ V^-1`` of the prior error's closed loop the
+    steady-state filter is ``m[k+1] = Λ m[k] + V^-1 F K zw[k]`` (``s = V m``).
+    The prior excess is filtered as a state of its own: the offset ``δ ~
+    N(0, ΔP0)`` adds ``e_k = A^k δ`` to the steady-state prior error and ``H
+    e_k`` to its innovations, which are otherwise white with covariance
+    ``S``; so ``e_k`` follows ``e[k+1] = A e[k]`` without process noise,
+    observed through ``ν_k = H e_k + n_k``, and its Kalman filter gives
+    ``ê_k = A^k δ̂_k`` and ``Cov = A^k (ΔP0^-1 + O_k)^-1 A'^k``: the
+    correction of the module docstring, computed recursively. In modal
+    coordinates ``ε = V^-1 e`` only the modes with ``|λ|^k`` above round-off
+    are carried (:func:`~estimators._kalman_kernels.lifetimes`): after the
+    fast modes' decay each sample updates an s × s covariance (s: the slow
+    modes, 6 of 15 on ``seed`` with the sensor), one whitened measurement
+    row at a time.
+    """
+    from . import _kalman_kernels as kk
+
+    v, vinv, d, o, mag = basis
+    n, tt = ss.dim, ss.T[columns]
+    ikh = np.eye(n) - ss.K_w @ ss.H_w
+    zw = np.ascontiguousarray(np.asarray(z, dtype=float) / ss.w)
+    _, linv = _whitening(ss)
+    hv = ss.H_w @ v
+    pe0 = vinv @ ss.dP0_w @ vinv.T
+    life = (kk.lifetimes(mag) if ss.wide_prior else np.zeros(n, dtype=np.int64))
+    qv = np.zeros(n) if index is None else ss.T[index] @ ikh @ v
+    t_len = zw.shape[0]
+    y = np.empty((t_len, len(columns)))
+    var = np.zeros(t_len)
+    nu = np.empty_like(zw)
+    kk.forward(zw, vinv @ x0w, d, o, vinv @ ss.F_w @ ss.K_w, hv, linv, linv @ hv,
+               tt @ ikh @ v, tt @ ss.K_w, 0.5 * (pe0 + pe0.T), life, qv, y, var, nu)
+    return y, (None if index is None else ss.P_post[index, index] + var)
+
+
 def filter_w(ss: KalmanDesign, zw, x0w, *, index: int | None = None, method: str = "auto"):
     """Exact filter from ``N(x0, P0)`` in the working basis.
 
@@ -242,8 +287,17 @@ def filter_w(ss: KalmanDesign, zw, x0w, *, index: int | None = None, method: str
     return xw + corr, nu, var
 
 
+#: Implementations of :func:`filter` and the smoother: the compiled loops
+#: (``"kernel"``), or the vectorised numpy recursions of
+#: :func:`~estimators._lti.lti_simulate` with the closed-form correction
+#: (``"numpy"``: its basis chosen by ``lti_simulate``; ``"modal"``,
+#: ``"schur"``: forced); ``"auto"``: the kernels when the modal basis of the
+#: closed loop is well conditioned, else ``"numpy"``.
+METHODS = ("auto", "kernel", "numpy", "modal", "schur")
+
+
 def filter(ss: KalmanDesign, z, x0=None, *, index: int | None = None,  # noqa: A001
-           method: str = "auto"):
+           method: str = "auto", columns=None):
     """Exact Kalman filter from the prior ``N(x0, P0)`` over a record.
 
     Parameters
@@ -257,19 +311,51 @@ def filter(ss: KalmanDesign, z, x0=None, *, index: int | None = None,  # noqa: A
     index : int, optional
         State whose filtered variance is returned.
     method : str
-        Passed to :func:`~estimators._lti.lti_simulate`.
+        One of :data:`METHODS`.
+    columns : sequence of int, optional
+        States to return (default all).
 
     Returns
     -------
-    x_post : ndarray, shape (T, n)
+    x_post : ndarray, shape (T, len(columns))
         Filtered means ``E[x[k] | z[0..k]]``.
     variance : ndarray, shape (T,) or None
         Filtered variance of state ``index`` (physical units).
     """
+    columns = np.arange(ss.dim) if columns is None else np.asarray(columns, dtype=int)
+    basis = _kernel_basis(ss, method)
+    if basis is not None:
+        x0w = np.zeros(ss.dim) if x0 is None else ss.T_inv @ np.asarray(x0, dtype=float)
+        return _kernel_filter(ss, basis, z, x0w, index, columns)
     zw, x0w = _scaled(ss, z, x0)
-    xw, _, dvar = filter_w(ss, zw, x0w, index=index, method=method)
+    xw, _, dvar = filter_w(ss, zw, x0w, index=index, method=_lti_method(method))
     var = None if index is None else ss.P_post[index, index] + dvar
-    return mat_rows(ss.T, xw).T, var
+    return mat_rows(ss.T[columns], xw).T, var
+
+
+def _lti_method(method: str) -> str:
+    """The :func:`~estimators._lti.lti_simulate` method of a numpy path."""
+    return method if method in ("modal", "schur") else "auto"
+
+
+def _kernel_basis(ss: KalmanDesign, method: str):
+    """The modal basis for the compiled loops, or None for the numpy paths.
+
+    ``"auto"`` uses the kernels when the basis is well conditioned,
+    ``"kernel"`` requires it (``ValueError`` otherwise); the others are the
+    numpy paths.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if method not in ("auto", "kernel"):
+        return None
+    from . import _kalman_kernels as kk
+
+    basis = kk.real_modal(ss.A_w)
+    if basis is None and method == "kernel":
+        raise ValueError("the closed loop's eigenvector basis is ill conditioned: "
+                         "use method='modal' or 'schur'")
+    return basis
 
 
 def prior_information(ss: KalmanDesign, nu_w) -> tuple[np.ndarray, np.ndarray]:

@@ -31,6 +31,7 @@ extra steady-state passes (and one per state for the variance).
 from __future__ import annotations
 
 import numpy as np
+from scipy import linalg
 
 from ._kalman_design import KalmanDesign
 from ._kalman_filter import _scaled, prior_information, steady_filter_w
@@ -73,8 +74,82 @@ def _delta_response(ss: KalmanDesign, delta, t_len: int, method: str):
     return xd, ss.H_w @ xd
 
 
+def _kernel_smooth(ss: KalmanDesign, basis, z, x0w, index, columns):
+    """The exact smoother by the compiled loops, in the modal basis of ``A``.
+
+    The steady-state smoother in its Bryson-Frazier form (equal to the RTS
+    backward pass for the same model; Bierman 1977, ch. X): ``xs_k = s_k + P
+    λ_k`` with the filter's prior ``s_k``, ``P = P_prior`` and the adjoint
+    ``λ_k = A' λ_{k+1} + H' S^-1 ν_k`` (``λ_{T-1} = H' S^-1 ν_{T-1}``), so
+    ``λ_0 = b`` of :func:`~estimators._kalman_filter.prior_information`. The
+    steady-state smoother's error on the noise-free record of an offset
+    ``δ`` is then ``D_k δ = (I - P O_{T-k}) A^k δ`` with ``O_j = O_∞ - A'^j
+    O_∞ A^j``, that is::
+
+        D_k = (I - P O_∞) A^k + P A'^(T-k) O_∞ A^T
+
+    a free response from each end, and its smoothed covariance ``P - P
+    O_{T-k} P``. The module docstring's ``xs = smooth_ss(z) + D_k δ̂`` and
+    ``c' D_k Σ D_k' c`` follow, with every power of ``A`` a free response in
+    the modal basis that drops the modes decayed below round-off.
+    """
+    from . import _kalman_kernels as kk
+    from ._kalman_filter import _whitening
+
+    v, vinv, d, o, mag = basis
+    n, tt = ss.dim, ss.T[columns]
+    zw = np.ascontiguousarray(np.asarray(z, dtype=float) / ss.w)
+    t_len, mz = zw.shape
+    pw, ow = ss.P_prior_w, ss.O_w
+    sw, _ = _whitening(ss)
+    y = np.empty((t_len, len(columns)))
+    nu = np.empty_like(zw)
+    kk.forward(zw, vinv @ x0w, d, o, vinv @ ss.F_w @ ss.K_w, ss.H_w @ v, np.eye(mz),
+               np.zeros((mz, n)), tt @ v, np.zeros((len(columns), mz)), np.zeros((n, n)),
+               np.zeros(n, dtype=np.int64), np.zeros(n), y, np.zeros(t_len), nu)
+    cb = tt @ pw @ vinv.T  # P V^-T
+    mu0 = kk.adjoint(nu, d, -o, v.T @ linalg.solve(sw, ss.H_w, assume_a="pos").T, cb, y)
+    want = index is not None
+    c = ss.T[index] if want else np.zeros(n)
+    var = np.zeros(t_len if want else 0)
+    a_t = _power(ss.A_w, t_len)
+    if ss.wide_prior:
+        big = np.eye(n) + ss.dP0_w @ (ow - a_t.T @ ow @ a_t)
+        sigma = np.linalg.solve(big, ss.dP0_w)  # Σ = (ΔP0^-1 + O_T)^-1
+        sigma = 0.5 * (sigma + sigma.T)
+        delta = sigma @ (vinv.T @ mu0)  # δ̂ = Σ b, b = V^-T μ_0
+    else:
+        sigma, delta = np.zeros((n, n)), np.zeros(n)
+    life = kk.lifetimes(mag)
+    hd = np.zeros((t_len, n) if want else (0, n))
+    kk.head(vinv @ delta, v.T @ (c - ow @ (pw @ c)), d, o, life,
+            tt @ (np.eye(n) - pw @ ow) @ v, y, hd)
+    lam_t = _power(_block(d, o), t_len).T  # Λ'^T
+    wo = v.T @ ow @ v
+    e_mat = lam_t @ wo
+    s_e = int(np.sum(life > t_len))
+    kk.tail(v.T @ ow @ a_t @ delta, vinv @ (pw @ c), d, o, life, cb, wo,
+            e_mat, s_e, vinv @ sigma @ vinv.T, hd, y, var)
+    if not want:
+        return y, None
+    return y, var + float(c @ (pw - pw @ ow @ pw) @ c)
+
+
+def _power(a, k: int):
+    """``a^k`` by repeated squaring (``numpy.linalg.matrix_power``)."""
+    return np.linalg.matrix_power(a, int(k))
+
+
+def _block(d, o):
+    """The block-diagonal ``Λ`` from its diagonal and off-diagonal layout."""
+    lam = np.diag(d)
+    for i in np.flatnonzero(o):
+        lam[i, i + 1 if o[i] > 0 else i - 1] = o[i]  # pairs: (+b, -b)
+    return lam
+
+
 def smooth(ss: KalmanDesign, z, x0=None, *, index: int | None = None,
-           method: str = "auto"):
+           method: str = "auto", columns=None):
     """Exact RTS smoother from the prior ``N(x0, P0)`` over a whole record.
 
     Parameters
@@ -97,8 +172,16 @@ def smooth(ss: KalmanDesign, z, x0=None, *, index: int | None = None,
     variance : ndarray, shape (T,) or None
         Smoothed variance of state ``index``.
     """
+    from ._kalman_filter import _kernel_basis, _lti_method
+
+    columns = np.arange(ss.dim) if columns is None else np.asarray(columns, dtype=int)
+    basis = _kernel_basis(ss, method)
+    if basis is not None:
+        x0w = np.zeros(ss.dim) if x0 is None else ss.T_inv @ np.asarray(x0, dtype=float)
+        return _kernel_smooth(ss, basis, z, x0w, index, columns)
     zw, x0w = _scaled(ss, z, x0)
     t_len = zw.shape[1]
+    method = _lti_method(method)
     xs, nu = _smooth_ss_w(ss, zw, x0w, method)
     var = None if index is None else steady_smoothed_variance(ss, t_len, index)
     if ss.wide_prior:
@@ -110,7 +193,7 @@ def smooth(ss: KalmanDesign, z, x0=None, *, index: int | None = None,
         xs = _smooth_ss_w(ss, zw - zd, x0w, method)[0] + xd
         if index is not None:
             var = var + _correction_variance(ss, sigma, t_len, index, method)
-    return mat_rows(ss.T, xs).T, var
+    return mat_rows(ss.T[columns], xs).T, var
 
 
 def _correction_variance(ss: KalmanDesign, sigma, t_len: int, index: int, method: str):
