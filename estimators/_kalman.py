@@ -86,13 +86,22 @@ class SteadyStateKalman(KalmanDesign):
     :mod:`estimators._kalman_reference` (see there).
     """
 
-    def filter(self, z, x0=None, *, index: int | None = None, method: str = "auto"):
-        """Exact filter from ``N(x0, P0)``: means (T, n), variance of ``index``."""
-        return _kalman_filter.filter(self, z, x0, index=index, method=method)
+    def __getstate__(self):
+        """Pickle the design without the kernels' memo (rebuilt on first use)."""
+        state = dict(vars(self))
+        state.pop("_kernel_cache", None)
+        return state
 
-    def smooth(self, z, x0=None, *, index: int | None = None, method: str = "auto"):
-        """Exact RTS smoother from ``N(x0, P0)``: means (T, n), variance of ``index``."""
-        return _kalman_smoother.smooth(self, z, x0, index=index, method=method)
+    def filter(self, z, x0=None, *, index: int | None = None, method: str = "auto",
+               columns=None):
+        """Exact filter from ``N(x0, P0)``: means (T, len(columns)), variance of ``index``."""
+        return _kalman_filter.filter(self, z, x0, index=index, method=method, columns=columns)
+
+    def smooth(self, z, x0=None, *, index: int | None = None, method: str = "auto",
+               columns=None):
+        """Exact RTS smoother from ``N(x0, P0)``: means (T, len(columns)), variance of ``index``."""
+        return _kalman_smoother.smooth(self, z, x0, index=index, method=method,
+                                       columns=columns)
 
     def log_likelihood(self, z, x0=None) -> float:
         """Exact innovation log-likelihood under the prior ``N(x0, P0)``."""

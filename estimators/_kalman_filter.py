@@ -238,7 +238,44 @@ def _whitening(ss: KalmanDesign):
     return sw, linalg.solve_triangular(chol, np.eye(len(sw)), lower=True)
 
 
-def _kernel_filter(ss: KalmanDesign, basis, z, x0w, index, columns):
+def kernel_setup(ss: KalmanDesign) -> dict | None:
+    """The record-independent matrices of the compiled loops, computed once per design.
+
+    The modal basis of ``A`` (:func:`~estimators._kalman_kernels.real_modal`)
+    and the model matrices in it; ``None`` when that basis is ill
+    conditioned (the numpy paths then run). Memoised on the design in
+    ``_kernel_cache`` (not a dataclass field: it takes no part in equality,
+    and :class:`~estimators._kalman.SteadyStateKalman` leaves it out of its
+    pickles).
+    """
+    if "_kernel_cache" in vars(ss):
+        return vars(ss)["_kernel_cache"]
+    from . import _kalman_kernels as kk
+
+    setup = None
+    basis = kk.real_modal(ss.A_w)
+    if basis is not None:
+        v, vinv, d, o, mag = basis
+        n = ss.dim
+        sw, linv = _whitening(ss)
+        hv = ss.H_w @ v
+        pe0 = vinv @ ss.dP0_w @ vinv.T
+        pw, ow = ss.P_prior_w, ss.O_w
+        setup = {
+            "v": v, "vinv": vinv, "d": d, "o": o,
+            "life": kk.lifetimes(mag) if ss.wide_prior else np.zeros(n, dtype=np.int64),
+            "life_free": kk.lifetimes(mag), "no_life": np.zeros(n, dtype=np.int64),
+            "linv": linv, "hv": hv, "hvt": linv @ hv, "bm": vinv @ ss.F_w @ ss.K_w,
+            "ikh_v": (np.eye(n) - ss.K_w @ ss.H_w) @ v, "pe0": 0.5 * (pe0 + pe0.T),
+            "wnu": v.T @ linalg.solve(sw, ss.H_w, assume_a="pos").T,  # V' H' S^-1
+            "pv_t": pw @ vinv.T, "ipo_v": (np.eye(n) - pw @ ow) @ v, "wo": v.T @ ow @ v,
+            "lam": kk.block_matrix(d, o),
+        }
+    object.__setattr__(ss, "_kernel_cache", setup)  # a memo on a frozen dataclass
+    return setup
+
+
+def _kernel_filter(ss: KalmanDesign, setup, z, x0w, index, columns):
     """The exact filter by the compiled loop (:func:`~estimators._kalman_kernels.forward`).
 
     In the modal basis ``A = V Λ V^-1`` of the prior error's closed loop the
@@ -258,21 +295,16 @@ def _kernel_filter(ss: KalmanDesign, basis, z, x0w, index, columns):
     """
     from . import _kalman_kernels as kk
 
-    v, vinv, d, o, mag = basis
-    n, tt = ss.dim, ss.T[columns]
-    ikh = np.eye(n) - ss.K_w @ ss.H_w
+    st = setup
+    tt = ss.T[columns]
     zw = np.ascontiguousarray(np.asarray(z, dtype=float) / ss.w)
-    _, linv = _whitening(ss)
-    hv = ss.H_w @ v
-    pe0 = vinv @ ss.dP0_w @ vinv.T
-    life = (kk.lifetimes(mag) if ss.wide_prior else np.zeros(n, dtype=np.int64))
-    qv = np.zeros(n) if index is None else ss.T[index] @ ikh @ v
+    qv = np.zeros(ss.dim) if index is None else ss.T[index] @ st["ikh_v"]
     t_len = zw.shape[0]
     y = np.empty((t_len, len(columns)))
     var = np.zeros(t_len)
-    nu = np.empty_like(zw)
-    kk.forward(zw, vinv @ x0w, d, o, vinv @ ss.F_w @ ss.K_w, hv, linv, linv @ hv,
-               tt @ ikh @ v, tt @ ss.K_w, 0.5 * (pe0 + pe0.T), life, qv, y, var, nu)
+    kk.forward(zw, st["vinv"] @ x0w, st["d"], st["o"], st["bm"], st["hv"], st["linv"],
+               st["hvt"], tt @ st["ikh_v"], tt @ ss.K_w, st["pe0"], st["life"], qv, y, var,
+               np.empty_like(zw))
     return y, (None if index is None else ss.P_post[index, index] + var)
 
 
@@ -323,10 +355,10 @@ def filter(ss: KalmanDesign, z, x0=None, *, index: int | None = None,  # noqa: A
         Filtered variance of state ``index`` (physical units).
     """
     columns = np.arange(ss.dim) if columns is None else np.asarray(columns, dtype=int)
-    basis = _kernel_basis(ss, method)
-    if basis is not None:
+    setup = _kernel_basis(ss, method)
+    if setup is not None:
         x0w = np.zeros(ss.dim) if x0 is None else ss.T_inv @ np.asarray(x0, dtype=float)
-        return _kernel_filter(ss, basis, z, x0w, index, columns)
+        return _kernel_filter(ss, setup, z, x0w, index, columns)
     zw, x0w = _scaled(ss, z, x0)
     xw, _, dvar = filter_w(ss, zw, x0w, index=index, method=_lti_method(method))
     var = None if index is None else ss.P_post[index, index] + dvar
@@ -339,7 +371,7 @@ def _lti_method(method: str) -> str:
 
 
 def _kernel_basis(ss: KalmanDesign, method: str):
-    """The modal basis for the compiled loops, or None for the numpy paths.
+    """:func:`kernel_setup` for the compiled loops, or None for the numpy paths.
 
     ``"auto"`` uses the kernels when the basis is well conditioned,
     ``"kernel"`` requires it (``ValueError`` otherwise); the others are the
@@ -349,13 +381,11 @@ def _kernel_basis(ss: KalmanDesign, method: str):
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if method not in ("auto", "kernel"):
         return None
-    from . import _kalman_kernels as kk
-
-    basis = kk.real_modal(ss.A_w)
-    if basis is None and method == "kernel":
+    setup = kernel_setup(ss)
+    if setup is None and method == "kernel":
         raise ValueError("the closed loop's eigenvector basis is ill conditioned: "
-                         "use method='modal' or 'schur'")
-    return basis
+                         "use method='numpy'")
+    return setup
 
 
 def prior_information(ss: KalmanDesign, nu_w) -> tuple[np.ndarray, np.ndarray]:

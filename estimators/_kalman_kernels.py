@@ -79,6 +79,14 @@ def real_modal(a):
     return v, np.linalg.inv(v), d, o, np.hypot(d, o)
 
 
+def block_matrix(d, o) -> np.ndarray:
+    """The block-diagonal ``Λ`` of :func:`real_modal`'s layout as a matrix."""
+    lam = np.diag(np.asarray(d, dtype=float))
+    for i in np.flatnonzero(o):
+        lam[i, i + 1 if o[i] > 0 else i - 1] = o[i]  # a pair is laid out (+b, -b)
+    return lam
+
+
 def lifetimes(mag, tol: float = DROP_TOL) -> np.ndarray:
     """Samples ``k`` for which ``|λ|^k > tol``, per coordinate (int64).
 
@@ -358,7 +366,7 @@ def tail(omega0, tau0, d, o, life, c_mean, wo, e_mat, s_e, m_sig, hd, y, var):
             sh += 1
         sd = max(s_e, sh)
         for i in range(sd):
-            dv[i] = hd[k, i]
+            dv[i] = hd[k, i] if i < sh else 0.0
         for i in range(s_e):
             row = 0.0
             for q in range(s):

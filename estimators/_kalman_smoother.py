@@ -31,7 +31,6 @@ extra steady-state passes (and one per state for the variance).
 from __future__ import annotations
 
 import numpy as np
-from scipy import linalg
 
 from ._kalman_design import KalmanDesign
 from ._kalman_filter import _scaled, prior_information, steady_filter_w
@@ -74,7 +73,7 @@ def _delta_response(ss: KalmanDesign, delta, t_len: int, method: str):
     return xd, ss.H_w @ xd
 
 
-def _kernel_smooth(ss: KalmanDesign, basis, z, x0w, index, columns):
+def _kernel_smooth(ss: KalmanDesign, setup, z, x0w, index, columns):
     """The exact smoother by the compiled loops, in the modal basis of ``A``.
 
     The steady-state smoother in its Bryson-Frazier form (equal to the RTS
@@ -94,42 +93,41 @@ def _kernel_smooth(ss: KalmanDesign, basis, z, x0w, index, columns):
     the modal basis that drops the modes decayed below round-off.
     """
     from . import _kalman_kernels as kk
-    from ._kalman_filter import _whitening
 
-    v, vinv, d, o, mag = basis
+    st = setup
+    v, vinv, d, o = st["v"], st["vinv"], st["d"], st["o"]
     n, tt = ss.dim, ss.T[columns]
     zw = np.ascontiguousarray(np.asarray(z, dtype=float) / ss.w)
     t_len, mz = zw.shape
     pw, ow = ss.P_prior_w, ss.O_w
-    sw, _ = _whitening(ss)
-    y = np.empty((t_len, len(columns)))
+    p = len(columns)
+    y = np.empty((t_len, p))
     nu = np.empty_like(zw)
-    kk.forward(zw, vinv @ x0w, d, o, vinv @ ss.F_w @ ss.K_w, ss.H_w @ v, np.eye(mz),
-               np.zeros((mz, n)), tt @ v, np.zeros((len(columns), mz)), np.zeros((n, n)),
-               np.zeros(n, dtype=np.int64), np.zeros(n), y, np.zeros(t_len), nu)
-    cb = tt @ pw @ vinv.T  # P V^-T
-    mu0 = kk.adjoint(nu, d, -o, v.T @ linalg.solve(sw, ss.H_w, assume_a="pos").T, cb, y)
+    kk.forward(zw, vinv @ x0w, d, o, st["bm"], st["hv"], np.eye(mz), np.zeros((mz, n)), tt @ v,
+               np.zeros((p, mz)), np.zeros((n, n)), st["no_life"], np.zeros(n), y,
+               np.zeros(t_len), nu)
+    cb = tt @ st["pv_t"]  # P V^-T
+    mu0 = kk.adjoint(nu, d, -o, st["wnu"], cb, y)
     want = index is not None
     c = ss.T[index] if want else np.zeros(n)
-    var = np.zeros(t_len if want else 0)
     a_t = _power(ss.A_w, t_len)
     if ss.wide_prior:
         big = np.eye(n) + ss.dP0_w @ (ow - a_t.T @ ow @ a_t)
         sigma = np.linalg.solve(big, ss.dP0_w)  # Σ = (ΔP0^-1 + O_T)^-1
         sigma = 0.5 * (sigma + sigma.T)
         delta = sigma @ (vinv.T @ mu0)  # δ̂ = Σ b, b = V^-T μ_0
+    elif not want:
+        return y, None
     else:
         sigma, delta = np.zeros((n, n)), np.zeros(n)
-    life = kk.lifetimes(mag)
-    hd = np.zeros((t_len, n) if want else (0, n))
-    kk.head(vinv @ delta, v.T @ (c - ow @ (pw @ c)), d, o, life,
-            tt @ (np.eye(n) - pw @ ow) @ v, y, hd)
-    lam_t = _power(_block(d, o), t_len).T  # Λ'^T
-    wo = v.T @ ow @ v
-    e_mat = lam_t @ wo
-    s_e = int(np.sum(life > t_len))
-    kk.tail(v.T @ ow @ a_t @ delta, vinv @ (pw @ c), d, o, life, cb, wo,
-            e_mat, s_e, vinv @ sigma @ vinv.T, hd, y, var)
+    life = st["life_free"]
+    # h_k = Λ'^k α is stored while it lives (the slowest mode's lifetime at most)
+    hd = np.zeros((min(t_len, int(life[0])), n) if want else (0, n))
+    kk.head(vinv @ delta, v.T @ (c - ow @ (pw @ c)), d, o, life, tt @ st["ipo_v"], y, hd)
+    var = np.zeros(t_len if want else 0)
+    kk.tail(v.T @ ow @ a_t @ delta, vinv @ (pw @ c), d, o, life, cb, st["wo"],
+            _power(st["lam"], t_len).T @ st["wo"], int(np.sum(life > t_len)),
+            vinv @ sigma @ vinv.T, hd, y, var)
     if not want:
         return y, None
     return y, var + float(c @ (pw - pw @ ow @ pw) @ c)
@@ -138,14 +136,6 @@ def _kernel_smooth(ss: KalmanDesign, basis, z, x0w, index, columns):
 def _power(a, k: int):
     """``a^k`` by repeated squaring (``numpy.linalg.matrix_power``)."""
     return np.linalg.matrix_power(a, int(k))
-
-
-def _block(d, o):
-    """The block-diagonal ``Λ`` from its diagonal and off-diagonal layout."""
-    lam = np.diag(d)
-    for i in np.flatnonzero(o):
-        lam[i, i + 1 if o[i] > 0 else i - 1] = o[i]  # pairs: (+b, -b)
-    return lam
 
 
 def smooth(ss: KalmanDesign, z, x0=None, *, index: int | None = None,
@@ -175,10 +165,10 @@ def smooth(ss: KalmanDesign, z, x0=None, *, index: int | None = None,
     from ._kalman_filter import _kernel_basis, _lti_method
 
     columns = np.arange(ss.dim) if columns is None else np.asarray(columns, dtype=int)
-    basis = _kernel_basis(ss, method)
-    if basis is not None:
+    setup = _kernel_basis(ss, method)
+    if setup is not None:
         x0w = np.zeros(ss.dim) if x0 is None else ss.T_inv @ np.asarray(x0, dtype=float)
-        return _kernel_smooth(ss, basis, z, x0w, index, columns)
+        return _kernel_smooth(ss, setup, z, x0w, index, columns)
     zw, x0w = _scaled(ss, z, x0)
     t_len = zw.shape[1]
     method = _lti_method(method)

@@ -448,16 +448,16 @@ class AugmentedKalmanFilter(ForceEstimator):
             p = self.tune(acc)
             aug, ss = self._design(self.model_, self.dt_, self.sensor_,
                                    force_rw_std=p["force_rw_std"], dummy_std=p["dummy_std"])
-        z = np.column_stack([acc, np.zeros(acc.shape[0])])
+        z = np.zeros((acc.shape[0], 3))  # the accelerations and the dummy zero
+        z[:, :2] = acc
         i, n = aug.force_index, aug.n_plant
         if check.choice("method", self.method, METHODS) == "fast":
-            if self._smoother:
-                x, var = ss.smooth(z, index=i)
-            else:
-                x, var = ss.filter(z, index=i)
-        else:
-            x_post, p_post, x_s, p_s = ss.reference(z, smoother=self._smoother)
-            x, p = (x_s, p_s) if self._smoother else (x_post, p_post)
-            var = p[:, i, i].copy()
+            # only the states returned: the plant's, then the force
+            run = ss.smooth if self._smoother else ss.filter
+            x, var = run(z, index=i, columns=[*range(n), i])
+            return Estimate(force=static_force + x[:, n], states=x[:, :n], variance=var)
+        x_post, p_post, x_s, p_s = ss.reference(z, smoother=self._smoother)
+        x, p = (x_s, p_s) if self._smoother else (x_post, p_post)
+        var = p[:, i, i].copy()
         return Estimate(force=static_force + x[:, i], states=np.ascontiguousarray(x[:, :n]),
                         variance=var)

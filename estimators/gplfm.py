@@ -491,9 +491,9 @@ class GaussianProcessLatentForce(ForceEstimator):
                                    sensor=self.sensor_)
         i, n = aug.force_index, aug.n_plant
         if check.choice("method", self.method, METHODS) == "fast":
-            x, var = ss.smooth(acc, index=i)
-        else:
-            _, _, x, p = ss.reference(acc, smoother=True)
-            var = p[:, i, i].copy()
+            x, var = ss.smooth(acc, index=i, columns=[*range(n), i])  # plant states, force
+            return Estimate(force=static_force + x[:, n], states=x[:, :n], variance=var)
+        _, _, x, p = ss.reference(acc, smoother=True)
+        var = p[:, i, i].copy()
         return Estimate(force=static_force + x[:, i], states=np.ascontiguousarray(x[:, :n]),
                         variance=var)

@@ -195,3 +195,119 @@ def test_steady_state_prior_keeps_the_previous_fast_path():
     assert np.abs(v_f - p_post[:, i, i]).max() < TOL
     assert np.abs(v_s - p_ref[:, i, i]).max() < TOL
     assert np.all(v_f == narrow.P_post[i, i])  # constant: the steady state from sample 0
+
+
+# ------------------------------------------------ the compiled loops (kernels)
+def _designs(sensor):
+    """The three Kalman designs of the family on ``seed`` with the sensor, and their z."""
+    model = Pantograph.preset("seed")
+    rec = synthetic_training(model, DT, seed=SCORE_SEED, sensor=sensor, duration=3.0)
+    z3 = np.column_stack([rec.acc, np.zeros(rec.acc.shape[0])])
+    akf = AugmentedKalmanFilter().fit(model, DT, sensor=sensor)
+    rts = AugmentedKalmanSmoother().fit(model, DT, sensor=sensor)
+    gp = GaussianProcessLatentForce(length_scale=0.05, force_std=65.0).fit(model, DT,
+                                                                         sensor=sensor)
+    return {"akf": (akf, z3), "akf-rts": (rts, z3), "gplfm": (gp, rec.acc)}
+
+
+def _state_scale(x):
+    """Per-state scale for comparing means: at least 1 (N for the force, SI units)."""
+    return np.maximum(1.0, np.abs(x).max(axis=0))
+
+
+@pytest.mark.parametrize("name", ["akf", "akf-rts", "gplfm"])
+def test_kernel_and_numpy_paths_equal_filterpy(name, sensor):
+    """Both implementations, the compiled loops and the vectorised numpy one, equal
+    filterpy's loop (filter) and rts_smoother (smoother) from the wide prior on every
+    sample: every state (force to 1e-8 N), and the variance."""
+    est, z = _designs(sensor)[name]
+    ss, i = est.kalman_, est.augmented_.force_index
+    z = z[:N_COMPARE]
+    x_post, p_post, x_sm, p_sm = ss.reference(z, smoother=name != "akf")
+    runs = [("filter", ss.filter, x_post, p_post)]
+    if name != "akf":  # akf's design has no RTS gain, which the numpy smoother needs
+        runs.append(("smoother", ss.smooth, x_sm, p_sm))
+    out = {}
+    for method in ("kernel", "numpy"):
+        for what, run, x_ref, p_ref in runs:
+            x, var = run(z, index=i, method=method)
+            out[method, what] = x
+            assert np.abs(x[:, i] - x_ref[:, i]).max() <= TOL, (method, what)
+            assert (np.abs(x - x_ref) / _state_scale(x_ref)).max() <= TOL, (method, what)
+            rel = np.abs(var - p_ref[:, i, i]) / np.maximum(1.0, p_ref[:, i, i])
+            assert rel.max() <= TOL, (method, what)
+    for what, *_ in runs:  # and the two implementations agree as closely
+        diff = np.abs(out["kernel", what] - out["numpy", what]) / _state_scale(x_post)
+        assert diff.max() <= TOL, what
+
+
+def test_kernel_columns_and_fallback(sensor, monkeypatch):
+    """``columns`` picks states (the same numbers); with an ill-conditioned modal basis
+    ``auto`` falls back to the numpy path and ``kernel`` refuses."""
+    from estimators import _kalman_filter as kf
+    from estimators import _kalman_kernels as kk
+
+    est, z = _designs(sensor)["akf-rts"]
+    ss, i = est.kalman_, est.augmented_.force_index
+    cols = [i, 0, 3]
+    for run in (ss.filter, ss.smooth):
+        full, v_full = run(z, index=i)
+        part, v_part = run(z, index=i, columns=cols)
+        # to round-off: BLAS may order the sums of a 3-row product differently
+        assert (np.abs(part - full[:, cols]) / _state_scale(full[:, cols])).max() < 1e-12
+        assert np.array_equal(v_part, v_full)
+    narrow = _kalman.SteadyStateKalman.design(ss.F, ss.H, ss.Q, ss.R, prior=ss.P0)
+    monkeypatch.setattr(kk, "KERNEL_COND_MAX", 0.0)
+    assert kf.kernel_setup(narrow) is None
+    with pytest.raises(ValueError, match="ill conditioned"):
+        narrow.filter(z, method="kernel")
+    x_auto, _ = narrow.smooth(z, index=i)
+    x_np, _ = narrow.smooth(z, index=i, method="numpy")
+    assert np.array_equal(x_auto, x_np)
+
+
+def test_compiled_kernel_is_its_python_source(sensor):
+    """The numba-compiled forward loop and the same function run as plain Python agree
+    (to round-off: the compiler may fuse multiply-adds)."""
+    from estimators import _kalman_filter as kf
+    from estimators import _kalman_kernels as kk
+
+    est, z = _designs(sensor)["akf"]
+    ss, i = est.kalman_, est.augmented_.force_index
+    st = kf.kernel_setup(ss)
+    zw = np.ascontiguousarray(z[:300] / ss.w)
+    n, t_len = ss.dim, zw.shape[0]
+    args = (zw, np.zeros(n), st["d"], st["o"], st["bm"], st["hv"], st["linv"], st["hvt"],
+            ss.T @ st["ikh_v"], ss.T @ ss.K_w, st["pe0"], st["life"], ss.T[i] @ st["ikh_v"])
+    outs = []
+    for fn in (kk.forward, kk.forward.py_func):
+        y, var, nu = np.empty((t_len, n)), np.zeros(t_len), np.empty_like(zw)
+        fn(*args, y, var, nu)
+        outs.append((y, var, nu))
+    for a, b in zip(outs[0], outs[1], strict=True):
+        assert np.abs(a - b).max() <= 1e-9 * max(1.0, np.abs(b).max())
+
+
+def test_kernels_on_a_small_generic_model():
+    """Any state dimension and measurement count: a 4-state, 2-channel model whose
+    modes all decay within the record (so every mode is dropped from the free
+    responses before the end), filter and smoother from a wide prior equal filterpy's."""
+    from estimators import _kalman_filter as kf
+
+    rng = np.random.default_rng(5)
+    a = np.array([[0.0, 1.0, 0.0, 0.0], [-40.0, -1.5, 5.0, 0.0],
+                  [0.0, 0.0, 0.0, 1.0], [3.0, 0.0, -90.0, -4.0]])
+    f, q = _kalman.van_loan(a, np.eye(4)[:, [1, 3]], np.diag([2.0, 5.0]), 0.01)
+    h = rng.normal(size=(2, 4))
+    r = np.diag([0.05, 0.2])
+    ss = _kalman.SteadyStateKalman.design(f, h, q, r, prior=25.0 * np.eye(4))
+    assert ss.wide_prior and kf.kernel_setup(ss) is not None
+    life = kf.kernel_setup(ss)["life_free"]
+    z = rng.normal(size=(int(life.max()) + 400, 2))
+    x_post, p_post, x_sm, p_sm = ss.reference(z)
+    for run, x_ref, p_ref in ((ss.filter, x_post, p_post), (ss.smooth, x_sm, p_sm)):
+        for index in range(4):
+            x, var = run(z, index=index, method="kernel")
+            assert (np.abs(x - x_ref) / _state_scale(x_ref)).max() <= TOL
+            assert (np.abs(var - p_ref[:, index, index])
+                    / np.maximum(1.0, p_ref[:, index, index])).max() <= TOL
