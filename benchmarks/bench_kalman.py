@@ -11,6 +11,16 @@ the same prior, plus ``rts_smoother``), the ratio of the two, and the
 agreement of their force estimates; the maximum-likelihood fit time of
 ``gplfm`` and its fast estimate throughput.
 
+First, on a study-sized record (:data:`STUDY_SAMPLES` samples at 1 kHz,
+``synthetic_training`` of ``seed`` through the default sensor, told the
+sensor), side by side: ``akf.estimate()`` throughput (the exact filter from
+the wide prior, correction included), the same model's steady-state filter
+without the correction (the design from ``P_inf``, same compiled loop), the
+filterpy loop and the ratio, ``akf-rts`` and ``gplfm`` (fixed
+hyperparameters, no fit) throughput, and the first ``estimate`` call in a
+fresh process (numba loading its cached machine code). With
+``BENCH_KALMAN_STUDY_ONLY=1`` only this section runs.
+
 Fast paths are timed as the best of ``REPEATS`` runs (they take milliseconds
 and a busy machine adds noise); the filterpy loops once (seconds). Throughput
 depends on the BLAS thread setting: on a machine shared with other jobs,
@@ -31,13 +41,101 @@ SEED = 7
 REPEATS = 5
 
 
-def _best(fn, repeats: int = REPEATS) -> tuple[float, object]:
+def _best(fn, repeats: int = REPEATS, clock=time.perf_counter) -> tuple[float, object]:
     best, out = np.inf, None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best, out
+
+
+STUDY_SAMPLES = 5000
+STUDY_REPEATS = 25  # a few ms each: more repeats, to find a quiet moment on a busy machine
+
+_FIRST_CALL = """
+import time, numpy as np
+from estimators.akf import AugmentedKalmanFilter
+from plant import Pantograph
+from plant.sensors import Accelerometer
+est = AugmentedKalmanFilter().fit(Pantograph.preset("seed"), 1e-3, sensor=Accelerometer())
+t1 = time.process_time()
+est.estimate(np.zeros((5000, 2)), 100.0)
+t2 = time.process_time()
+est.estimate(np.zeros((5000, 2)), 100.0)
+print(t2 - t1, time.process_time() - t2)
+"""
+
+
+def _first_call() -> tuple[float, float]:
+    """CPU seconds of the first and second ``estimate`` in a fresh interpreter (after fit)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    subprocess.run([sys.executable, "-c", _FIRST_CALL], check=True, capture_output=True,
+                   cwd=Path(__file__).resolve().parent.parent)  # fill the kernel cache
+    out = subprocess.run([sys.executable, "-c", _FIRST_CALL], check=True, capture_output=True,
+                         text=True, cwd=Path(__file__).resolve().parent.parent)
+    first, second = (float(v) for v in out.stdout.split())
+    return first, second
+
+
+def study_record_rows(row) -> None:
+    """The study-record section (module docstring)."""
+    from estimators import _kalman
+    from estimators.akf import AugmentedKalmanFilter
+    from estimators.akf_rts import AugmentedKalmanSmoother
+    from estimators.gplfm import GaussianProcessLatentForce
+    from estimators.training import synthetic_training
+    from plant import Pantograph
+    from plant.sensors import Accelerometer
+
+    model, sensor = Pantograph.preset(PRESET), Accelerometer()
+    rec = synthetic_training(model, DT, seed=SEED, duration=STUDY_SAMPLES * DT, sensor=sensor)
+    acc, f0, n = rec.acc, rec.static_force, rec.acc.shape[0]
+    threads = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
+    where = (f"{PRESET} + default sensor (told), {n} samples, CPU time best of "
+             f"{STUDY_REPEATS}, OPENBLAS_NUM_THREADS={threads}")
+    cpu = time.process_time  # this process's CPU: what a study's draw pays, whatever the load
+    akf = AugmentedKalmanFilter().fit(model, DT, sensor=sensor)
+    ss, i, n_pl = akf.kalman_, akf.augmented_.force_index, akf.augmented_.n_plant
+    narrow = _kalman.SteadyStateKalman.design(ss.F, ss.H, ss.Q, ss.R, smoother=False)
+    z = np.column_stack([acc, np.zeros(n)])
+    cols = [*range(n_pl), i]
+    akf.estimate(acc, f0)
+    narrow.filter(z, index=i, columns=cols)  # memo of the modal matrices, as a fitted one
+    t_est, out = _best(lambda: akf.estimate(acc, f0), STUDY_REPEATS, cpu)
+    t_with, _ = _best(lambda: ss.filter(z, index=i, columns=cols), STUDY_REPEATS, cpu)
+    t_without, _ = _best(lambda: narrow.filter(z, index=i, columns=cols), STUDY_REPEATS, cpu)
+    slow = AugmentedKalmanFilter(method="filterpy").fit(model, DT, sensor=sensor)
+    t0 = cpu()
+    ref = slow.estimate(acc, f0)
+    t_fp = cpu() - t0
+    row("study akf", "estimate throughput", n / t_est, "samples/s",
+        f"exact from the wide prior, correction included; {ss.dim} states; {where}")
+    row("study akf filter", "with correction", n / t_with, "samples/s",
+        "KalmanDesign.filter, wide prior (P0 = P_inf + dP0)")
+    row("study akf filter", "without correction", n / t_without, "samples/s",
+        "same model and loop from P_inf (steady state from sample 0)")
+    row("study akf filter", "correction cost", (t_with - t_without) / n * 1e9, "ns/sample",
+        "with minus without")
+    row("study akf filterpy loop", "throughput", n / t_fp, "samples/s", "run once, CPU time")
+    row("study akf", "speed-up estimate/filterpy", t_fp / t_est, "x",
+        "same record, same model, same run")
+    row("study akf", "max |force - filterpy|", np.abs(out.force - ref.force).max(), "N",
+        "every sample")
+    for name, est, data in (
+            ("akf-rts", AugmentedKalmanSmoother().fit(model, DT, sensor=sensor), acc),
+            ("gplfm", GaussianProcessLatentForce(length_scale=0.05, force_std=65.0).fit(
+                model, DT, sensor=sensor), acc)):
+        est.estimate(data, f0)
+        t_s, _ = _best(lambda e=est, d=data: e.estimate(d, f0), STUDY_REPEATS, cpu)
+        row(f"study {name}", "estimate throughput", n / t_s, "samples/s",
+            f"exact RTS smoother from the wide prior; {est.kalman_.dim} states; {where}")
+    first, second = _first_call()
+    row("study akf", "first estimate, fresh process", first * 1e3, "ms CPU",
+        f"imports numba, loads the cached kernels; second call {second * 1e3:.3g} ms")
 
 
 def run() -> list[dict]:
@@ -56,6 +154,9 @@ def run() -> list[dict]:
         rows.append({"benchmark": bench, "metric": metric, "value": float(value),
                      "unit": unit, "note": note})
 
+    study_record_rows(row)
+    if os.environ.get("BENCH_KALMAN_STUDY_ONLY"):
+        return rows
     for label, sensor in (("", None), (" +sensor", Accelerometer())):
         rec = synthetic_training(model, DT, seed=SEED, duration=DURATION, sensor=sensor)
         n = rec.acc.shape[0]

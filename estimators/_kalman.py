@@ -11,10 +11,13 @@ The pieces, one module each (filterpy keeps ``KalmanFilter`` and
   start-up gains of the exact time-varying filter from it. The Riccati
   solvers and the detectability test are in :mod:`estimators._kalman_riccati`.
 * :mod:`estimators._kalman_filter`: the filter (the steady-state recursion
-  vectorised plus an exact closed-form correction for a prior wider than the
-  steady state) and the exact log-likelihood.
+  plus an exact correction for a prior wider than the steady state) and the
+  exact log-likelihood.
 * :mod:`estimators._kalman_smoother`: the RTS smoother, steady state plus an
   exact closed-form correction for a prior wider than the steady state.
+* :mod:`estimators._kalman_kernels`: the compiled (numba) loops that run
+  both by default, in the modal basis of the closed loop; the vectorised
+  numpy implementations stay as ``method="numpy"``, their tested twins.
 * :mod:`estimators._kalman_reference`: filterpy's ``KalmanFilter`` loop and
   ``rts_smoother``, which the fast paths are tested against.
 
@@ -52,9 +55,12 @@ Numerics
   fails and Newton refinement to round-off; see :meth:`KalmanDesign.design`.
 * Everything then runs in the whitened basis ``x = T xw``, ``T T' = P_inf``
   (condition numbers of ``P_inf`` in SI units: 1e10-1e21).
-* The LTI recursions (:func:`~estimators._lti.lti_simulate`) run mode by
-  mode with :func:`scipy.signal.lfilter` when the eigenvector basis is well
-  conditioned, else on the complex Schur form.
+* The compiled loops run in the real modal basis of the prior error's
+  closed loop ``A = F (I - K H)`` when its eigenvector basis is well
+  conditioned (``cond <= 1e6``), dropping each mode from a free response
+  once ``|λ|^k`` is below round-off; otherwise the numpy paths run, whose
+  LTI recursions (:func:`~estimators._lti.lti_simulate`) go mode by mode with
+  :func:`scipy.signal.lfilter` or on the complex Schur form.
 """
 
 from __future__ import annotations

@@ -4,9 +4,8 @@ The filter is the exact Kalman filter for the design's prior ``N(x0, P0)``,
 ``P0 = P_inf + ΔP0``, computed as the steady-state filter plus a closed-form
 correction:
 
-* the steady-state recursion ``s[k+1] = F (I - K H) s[k] + F K z[k]`` runs
-  over the whole record vectorised (:func:`~estimators._lti.lti_simulate`);
-  it is the exact filter for the prior ``N(x0, P_inf)`` (a fixed point of the
+* the steady-state recursion ``s[k+1] = F (I - K H) s[k] + F K z[k]`` is
+  the exact filter for the prior ``N(x0, P_inf)`` (a fixed point of the
   Riccati recursion);
 * the prior excess is an initial offset ``δ ~ N(0, ΔP0)``, which adds
   ``H A^j δ`` to the steady-state innovations ``ν_j`` (``A = F (I - K H)``).
@@ -21,13 +20,25 @@ predicted covariance settles at the rate of the slowest closed-loop pole
 squared, and for the AKF that pole is the dummy corner (time constant 5.3 s on
 ``seed``): from the wide prior it takes 41 674 samples without a sensor and
 56 147 with the default one (``seed``, 1 kHz) to come within 1e-6 of the
-steady state (measured), so the "start-up" would be most of any record and
-its gains 7-20 MB per fitted estimator. The correction above is the same
-filter, vectorised over the record: in the eigenbasis of ``A`` with Woodbury's
-identity on the modes not yet decayed (:func:`_correction_modal`, 5-15 µs a
-sample measured on 20 s records), or by batched matrix algebra in blocks of
-:data:`CHUNK` samples (:func:`_correction_blocked`, the fallback for an
-ill-conditioned eigenbasis; the two agree to 1e-9 N, tested).
+steady state, so the "start-up" would be most of any record and its gains
+7-20 MB per fitted estimator.
+
+Two implementations of the same filter (:data:`METHODS`):
+
+* **compiled** (default, :func:`_kernel_filter`): one numba loop over the
+  record in the modal basis of ``A``, where ``A^k δ`` is the noise-free
+  state of a small Kalman filter of its own; only the modes whose
+  ``|λ|^k`` is above round-off are carried, so once the fast ones have
+  decayed each sample costs a rank-s update (s: the slow modes). It needs a
+  well-conditioned eigenvector basis of ``A``.
+* **numpy** (the tested twin and the fallback): the steady-state recursion
+  vectorised (:func:`~estimators._lti.lti_simulate`) and the closed form
+  above over the whole record, in the eigenbasis of ``A`` with Woodbury's
+  identity on the modes not yet decayed (:func:`_correction_modal`), or by
+  batched matrix algebra in blocks of :data:`CHUNK` samples
+  (:func:`_correction_blocked`, for an ill-conditioned eigenbasis).
+
+Both equal filterpy's loop from the same prior on every sample (tests).
 
 :func:`log_likelihood` is the exact innovation log-likelihood under the prior
 ``N(x0, P0)``, in the same closed form with all samples.

@@ -24,8 +24,15 @@ with ``D_k δ = F^k δ - smooth_ss(z_δ)[k]`` and, from the steady-state
 filter's innovations (:func:`~estimators._kalman_filter.prior_information`),
 ``Σ = (ΔP0^-1 + O_T)^-1``, ``δ̂ = Σ b``. Nothing is approximated: this is
 the time-varying RTS smoother from ``P0`` (tests: equal to filterpy's
-``KalmanFilter`` loop from ``P0`` followed by ``rts_smoother``), for two
-extra steady-state passes (and one per state for the variance).
+``KalmanFilter`` loop from ``P0`` followed by ``rts_smoother``).
+
+Two implementations: by default compiled loops (:func:`_kernel_smooth`,
+the Bryson-Frazier form of the same smoother in the modal basis of the
+closed loop, which needs no RTS gain); with ``method="numpy"`` (and as the
+fallback for an ill-conditioned modal basis) the vectorised LTI passes of
+:func:`steady_smooth_w` and :func:`_correction_variance`: two extra
+steady-state passes, and one per state for the variance. The two agree, and
+both equal filterpy's (tests).
 """
 
 from __future__ import annotations
@@ -76,8 +83,9 @@ def _delta_response(ss: KalmanDesign, delta, t_len: int, method: str):
 def _kernel_smooth(ss: KalmanDesign, setup, z, x0w, index, columns):
     """The exact smoother by the compiled loops, in the modal basis of ``A``.
 
-    The steady-state smoother in its Bryson-Frazier form (equal to the RTS
-    backward pass for the same model; Bierman 1977, ch. X): ``xs_k = s_k + P
+    The steady-state smoother in its modified Bryson-Frazier form (equal to
+    the RTS backward pass for the same model; Bierman 1973, Int. J. Control
+    18): ``xs_k = s_k + P
     λ_k`` with the filter's prior ``s_k``, ``P = P_prior`` and the adjoint
     ``λ_k = A' λ_{k+1} + H' S^-1 ν_k`` (``λ_{T-1} = H' S^-1 ν_{T-1}``), so
     ``λ_0 = b`` of :func:`~estimators._kalman_filter.prior_information`. The
@@ -153,11 +161,13 @@ def smooth(ss: KalmanDesign, z, x0=None, *, index: int | None = None,
     index : int, optional
         State whose smoothed variance is returned (``None``: none).
     method : str
-        Passed to :func:`~estimators._lti.lti_simulate`.
+        One of :data:`estimators._kalman_filter.METHODS`.
+    columns : sequence of int, optional
+        States to return (default all).
 
     Returns
     -------
-    x_smooth : ndarray, shape (T, n)
+    x_smooth : ndarray, shape (T, len(columns))
         ``E[x[k] | z[0..T-1]]``.
     variance : ndarray, shape (T,) or None
         Smoothed variance of state ``index``.

@@ -43,8 +43,8 @@ in motion. The prior of the first sample is wide: the stationary covariance
 of the chain when the random walk is replaced by a first-order Gauss-Markov
 force of std ``PRIOR_FORCE_STD = 50 N`` with the same intensity
 (:func:`random_walk_model`). The estimate is the exact Kalman filter from
-that prior, computed as the steady-state filter (gain from the DARE, a
-vectorised LTI recursion) plus a closed-form correction for the prior
+that prior, computed as the steady-state filter (gain from the DARE) plus
+the exact correction for the prior, one compiled loop over the record
 (:mod:`estimators._kalman_filter`); ``method="filterpy"`` runs filterpy's
 ``KalmanFilter`` predict/update loop from the same prior (slow; for tests
 and benchmarks). The estimate is causal.
@@ -298,9 +298,10 @@ class AugmentedKalmanFilter(ForceEstimator):
         Std of the dummy zero measurement of the head-suspension deflection
         ``y_N - y_{N-1}`` (m). ``None``: ``200 N / k_N``.
     method : {"fast", "filterpy"}
-        ``"fast"``: exact start-up, then the steady-state gain as a vectorised
-        LTI recursion. ``"filterpy"``: filterpy's predict/update loop from the
-        same prior (same result, slow).
+        ``"fast"``: the steady-state filter plus the exact correction for the
+        wide prior, in one compiled loop (:mod:`estimators._kalman_filter`).
+        ``"filterpy"``: filterpy's predict/update loop from the same prior
+        (same result, slow).
     tuning : {"training", "record"} or dict
         Where the hyperparameters come from. ``"training"``: the parameters
         ``force_rw_std`` and ``dummy_std`` as given (their defaults were

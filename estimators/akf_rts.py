@@ -108,7 +108,9 @@ class AugmentedKalmanSmoother(AugmentedKalmanFilter):
         Std of the dummy zero measurement of the head-suspension deflection
         ``y_N - y_{N-1}`` (m). ``None``: ``200 N / k_N``.
     method : {"fast", "filterpy"}
-        ``"fast"``: steady-state filter and smoother as LTI recursions.
+        ``"fast"``: steady-state filter and smoother plus the exact
+        correction for the wide prior, compiled loops
+        (:mod:`estimators._kalman_smoother`).
         ``"filterpy"``: filterpy's loop and ``rts_smoother`` (slow).
     tuning : {"training", "record"} or dict
         As :class:`estimators.akf.AugmentedKalmanFilter`.

@@ -286,7 +286,9 @@ class GaussianProcessLatentForce(ForceEstimator):
     training_seed : int
         Seed of ``synthetic_training`` when ``fit`` gets no training data.
     method : {"fast", "filterpy"}
-        ``"fast"``: steady-state filter and smoother as LTI recursions.
+        ``"fast"``: steady-state filter and smoother plus the exact
+        correction for the wide prior, compiled loops
+        (:mod:`estimators._kalman_smoother`).
         ``"filterpy"``: filterpy's loop and ``rts_smoother`` (slow).
     tuning : {"training", "record"} or dict
         Where ``(ℓ, σ_f)`` come from. ``"training"``: maximum likelihood on

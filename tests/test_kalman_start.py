@@ -12,6 +12,11 @@ What is proven here:
   states (force in N and states in SI units to 1e-8; variances to 1e-8
   relative where they exceed 1 N², the wide prior's reach 2.4e3 N²), and the
   filter's two implementations of the prior correction agree;
+- both implementations, the compiled loops (default) and the vectorised
+  numpy one, equal filterpy's loop and ``rts_smoother`` on every sample and
+  every state, for akf, akf-rts and gplfm and on a generic 4-state model
+  whose modes all decay within the record; the compiled loop equals its own
+  Python source; an ill-conditioned modal basis falls back to numpy;
 - the closed-form likelihood under the wide prior equals filterpy's summed
   per-sample log-likelihood from that prior;
 - physics: on a record that starts in motion the wide prior removes the
