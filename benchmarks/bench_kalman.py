@@ -21,10 +21,12 @@ hyperparameters, no fit) throughput, and the first ``estimate`` call in a
 fresh process (numba loading its cached machine code). With
 ``BENCH_KALMAN_STUDY_ONLY=1`` only this section runs.
 
-Fast paths are timed as the best of ``REPEATS`` runs (they take milliseconds
-and a busy machine adds noise); the filterpy loops once (seconds). Throughput
-depends on the BLAS thread setting: on a machine shared with other jobs,
-``OPENBLAS_NUM_THREADS=1`` makes the small-matrix work several times faster.
+Everything is timed in CPU time of this process (``time.process_time``: on
+a machine shared with other jobs, wall time measures the others). Fast paths
+are timed as the best of ``REPEATS`` runs (they take milliseconds); the
+filterpy loops once (seconds). Throughput depends on the BLAS thread setting:
+``OPENBLAS_NUM_THREADS=1`` makes the small-matrix work several times faster
+on a shared machine.
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ SEED = 7
 REPEATS = 5
 
 
-def _best(fn, repeats: int = REPEATS, clock=time.perf_counter) -> tuple[float, object]:
+def _best(fn, repeats: int = REPEATS, clock=time.process_time) -> tuple[float, object]:
     best, out = np.inf, None
     for _ in range(repeats):
         t0 = clock()
@@ -164,10 +166,11 @@ def run() -> list[dict]:
         for name, cls in (("akf", AugmentedKalmanFilter), ("akf-rts", AugmentedKalmanSmoother)):
             fast = cls().fit(model, DT, sensor=sensor)
             slow = cls(method="filterpy").fit(model, DT, sensor=sensor)
-            t_fast, out_fast = _best(lambda est=fast, r=rec: est.estimate(r.acc, r.static_force))
-            t0 = time.perf_counter()
+            t_fast, out_fast = _best(lambda est=fast, r=rec: est.estimate(r.acc, r.static_force),
+                                    clock=time.process_time)
+            t0 = time.process_time()
             out_slow = slow.estimate(rec.acc, rec.static_force)
-            t_slow = time.perf_counter() - t0
+            t_slow = time.process_time() - t0
             diff = np.abs(out_fast.force - out_slow.force).max()
             tag = f"{name}{label}"
             row(f"{tag} fast", "throughput", n / t_fast, "samples/s",
@@ -177,13 +180,14 @@ def run() -> list[dict]:
             row(tag, "max |force fast - filterpy|", diff, "N",
                 "every sample from the wide prior, none skipped")
 
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         gp = GaussianProcessLatentForce().fit(model, DT, sensor=sensor)
-        t_fit = time.perf_counter() - t0
+        t_fit = time.process_time() - t0
         row(f"gplfm{label}", "fit time (ML)", t_fit, "s",
             f"{gp.n_evaluations_} likelihood evaluations on a 20 s training record; "
             f"l = {gp.length_scale_:.4g} s, sigma_f = {gp.force_std_:.4g} N")
-        t_gp, _ = _best(lambda est=gp, r=rec: est.estimate(r.acc, r.static_force))
+        t_gp, _ = _best(lambda est=gp, r=rec: est.estimate(r.acc, r.static_force),
+                        clock=time.process_time)
         row(f"gplfm{label} fast", "throughput", n / t_gp, "samples/s",
             f"RTS smoother from the wide prior; {where}")
     return rows
