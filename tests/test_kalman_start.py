@@ -296,7 +296,8 @@ def test_compiled_kernel_is_its_python_source(sensor):
 def test_kernels_on_a_small_generic_model():
     """Any state dimension and measurement count: a 4-state, 2-channel model whose
     modes all decay within the record (so every mode is dropped from the free
-    responses before the end), filter and smoother from a wide prior equal filterpy's."""
+    responses before the end), filter and smoother from a wide prior and a prior mean
+    equal filterpy's, on that record and on records of one and two samples."""
     from estimators import _kalman_filter as kf
 
     rng = np.random.default_rng(5)
@@ -308,11 +309,13 @@ def test_kernels_on_a_small_generic_model():
     ss = _kalman.SteadyStateKalman.design(f, h, q, r, prior=25.0 * np.eye(4))
     assert ss.wide_prior and kf.kernel_setup(ss) is not None
     life = kf.kernel_setup(ss)["life_free"]
-    z = rng.normal(size=(int(life.max()) + 400, 2))
-    x_post, p_post, x_sm, p_sm = ss.reference(z)
-    for run, x_ref, p_ref in ((ss.filter, x_post, p_post), (ss.smooth, x_sm, p_sm)):
-        for index in range(4):
-            x, var = run(z, index=index, method="kernel")
-            assert (np.abs(x - x_ref) / _state_scale(x_ref)).max() <= TOL
-            assert (np.abs(var - p_ref[:, index, index])
-                    / np.maximum(1.0, p_ref[:, index, index])).max() <= TOL
+    x0 = rng.normal(size=4)  # a prior mean too
+    for t_len in (1, 2, int(life.max()) + 400):  # and records shorter than any decay
+        z = rng.normal(size=(t_len, 2))
+        x_post, p_post, x_sm, p_sm = ss.reference(z, x0=x0)
+        for run, x_ref, p_ref in ((ss.filter, x_post, p_post), (ss.smooth, x_sm, p_sm)):
+            for index in range(4):
+                x, var = run(z, x0, index=index, method="kernel")
+                assert (np.abs(x - x_ref) / _state_scale(x_ref)).max() <= TOL
+                assert (np.abs(var - p_ref[:, index, index])
+                        / np.maximum(1.0, p_ref[:, index, index])).max() <= TOL
