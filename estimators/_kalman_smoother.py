@@ -85,8 +85,8 @@ def _kernel_smooth(ss: KalmanDesign, setup, z, x0w, index, columns):
 
     The steady-state smoother in its modified Bryson-Frazier form (equal to
     the RTS backward pass for the same model; Bierman 1973, Int. J. Control
-    18): ``xs_k = s_k + P
-    λ_k`` with the filter's prior ``s_k``, ``P = P_prior`` and the adjoint
+    18): ``xs_k = s_k + P λ_k`` with the filter's prior ``s_k``, ``P =
+    P_prior`` and the adjoint
     ``λ_k = A' λ_{k+1} + H' S^-1 ν_k`` (``λ_{T-1} = H' S^-1 ν_{T-1}``), so
     ``λ_0 = b`` of :func:`~estimators._kalman_filter.prior_information`. The
     steady-state smoother's error on the noise-free record of an offset
