@@ -335,26 +335,32 @@ class Pantograph:
         Notes
         -----
         Exact discretisation for a force varying linearly between samples
-        (first-order hold), via the matrix exponential.
+        (first-order hold), via the matrix exponential of the augmented system
+        ``[[A, B, 0], [0, 0, I/dt], [0, 0, 0]] dt``. The recursion
+        ``x[i] = Φ x[i-1] + (G1 - G2) p[i-1] + G2 p[i]`` runs in a compiled
+        kernel (:mod:`plant._replay_kernel`) in the physical basis, so it is
+        the plain matrix loop up to summation order (``tests/test_pantograph.py``
+        checks it against that loop to 1e-9) and needs no modal change of basis
+        that an overdamped or repeated mode could make ill-conditioned.
         """
         from scipy.linalg import expm
+
+        from ._replay_kernel import foh_states  # numba import deferred to the first replay
 
         dt = float(check.positive_array("dt", dt))
         p = check.finite_array("force", force)
         if p.ndim != 1:
             raise InputError(f"force must be one-dimensional, got shape {p.shape}")
-        p = p - self.static_force
+        p = np.ascontiguousarray(p - self.static_force, dtype=float)
         a, b, c, d = self.matrices()
         ns = a.shape[0]
-        # FOH: augmented exponential of [[A, B, 0], [0, 0, I/dt], [0, 0, 0]]
         big = np.zeros((ns + 2, ns + 2))
         big[:ns, :ns] = a * dt
         big[:ns, ns] = b[:, 0] * dt
         big[ns, ns + 1] = 1.0
         e = expm(big)
         phi, g1, g2 = e[:ns, :ns], e[:ns, ns], e[:ns, ns + 1]
-        x = np.zeros((p.size, ns))
-        for i in range(1, p.size):
-            x[i] = phi @ x[i - 1] + (g1 - g2) * p[i - 1] + g2 * p[i]
+        x = foh_states(np.ascontiguousarray(phi), g1 - g2, np.ascontiguousarray(g2), p,
+                       np.empty((p.size, ns)))
         acc = x @ c.T + np.outer(p, d[:, 0])
         return x, acc
