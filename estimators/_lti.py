@@ -26,9 +26,11 @@ import warnings
 import numpy as np
 from scipy import linalg, signal
 from scipy.optimize import linear_sum_assignment
-from scipy.signal import lfilter, place_poles
+from scipy.signal import lfilter
 
 from plant import Pantograph
+
+from ._yt import place_poles_yt
 
 #: Tits–Yang robustness iterations per placement (control.place uses 30).
 YT_MAXITER = 2
@@ -378,11 +380,13 @@ def pole_mismatch(eigenvalues, poles) -> float:
     return float((dist[rows, cols] / np.maximum(np.abs(poles[cols]), 1e-12)).max())
 
 
-def place_observer(a, c, poles) -> np.ndarray:
+def place_observer(a, c, poles, compiled: bool = False) -> np.ndarray:
     """Observer gain ``L`` with ``eig(A - L C) = poles``, verified.
 
     Tits–Yang placement on the dual (``L = place(Aᵀ, Cᵀ, p)ᵀ``) with
-    :data:`YT_MAXITER` iterations; if it refuses or fails verification,
+    :data:`YT_MAXITER` iterations (:func:`estimators._yt.place_poles_yt`:
+    SciPy's gain bit for bit, or with ``compiled`` the faster numba kernel,
+    equal to round-off); if it refuses or fails verification,
     Ackermann's formula on the output combination ``c_1 + c_2`` (a rank-one
     gain). Raises ``ValueError`` naming the reason when no verified gain is
     found.
@@ -394,7 +398,7 @@ def place_observer(a, c, poles) -> np.ndarray:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # YT convergence notes: the result is verified below
-            gain = place_poles(a.T, c.T, p, method="YT", maxiter=YT_MAXITER).gain_matrix.T
+            gain = place_poles_yt(a.T, c.T, p, maxiter=YT_MAXITER, compiled=compiled).T
         why = _verify(a, c, gain, p)
         if why is None:
             return gain

@@ -188,7 +188,7 @@ from plant.sensors import Accelerometer
 
 from . import _pso
 from ._lag import compensate, lead_alpha
-from ._lti import LinearFilter, check_poles, force_readout, place_observer
+from ._lti import MAX_COND, LinearFilter, check_poles, foh_weights, force_readout, place_observer
 from .base import Estimate, ForceEstimator, TrainingData
 from .training import synthetic_training
 
@@ -278,6 +278,67 @@ class TrainingCost:
             return np.inf
         return float(np.sqrt(np.mean((self._truth - (est - est.mean())) ** 2)))
 
+    def costs_of_gains(self, gains) -> np.ndarray:
+        """:meth:`cost_of_gain` of many gains, simulated as one compiled batch.
+
+        Each observer is brought to the modal form :class:`LinearFilter` runs
+        (same eigen-decomposition, FOH weights and conjugate-pair folding) and
+        all of them are run by :func:`estimators._observer_kernel.batch_costs`;
+        an observer whose eigenvector basis is too ill-conditioned for the
+        modal form takes :meth:`cost_of_gain` (the plain loop) instead. Equal
+        to :meth:`cost_of_gain` up to summation order.
+
+        Parameters
+        ----------
+        gains : sequence of ndarray, shape (2N, 2)
+            Observer gains.
+
+        Returns
+        -------
+        ndarray, shape (len(gains),)
+            Dynamic RMSE (N) of each; ``inf`` where the estimate is not finite.
+        """
+        from ._observer_kernel import batch_costs  # numba import deferred to the first fit
+
+        out = np.empty(len(gains))
+        forms, where = [], []
+        for i, gain in enumerate(gains):
+            form = self._modal_form(gain)
+            if form is None:
+                out[i] = self.cost_of_gain(gain)
+            else:
+                forms.append(form)
+                where.append(i)
+        if forms:
+            width = max(f[0].size for f in forms)
+            mu, b0, b1, h, j = (np.zeros((len(forms), width) + f.shape[1:], dtype=f.dtype)
+                                for f in forms[0])
+            for k, form in enumerate(forms):
+                for dst, src in zip((mu, b0, b1, h, j), form, strict=True):
+                    dst[k, :src.shape[0]] = src
+            j = j[:, 0, :].real.copy()
+            out[where] = batch_costs(mu, b0, b1, h, j, self._acc, self._truth, self._k0,
+                                     np.empty(self._acc.shape[0]))
+        return out
+
+    def _modal_form(self, gain):
+        """``(mu, b0, b1, h, j)`` of the observer as :class:`LinearFilter` runs it, or None."""
+        f = self._a - gain @ self._c
+        lam, vecs = np.linalg.eig(f)
+        cond = np.linalg.cond(vecs)
+        if not (np.isfinite(cond) and cond <= MAX_COND):
+            return None
+        w0, w1 = foh_weights(lam * self.dt)
+        bm = np.linalg.solve(vecs, gain.astype(complex))
+        mu = np.exp(lam * self.dt)
+        keep = mu.imag >= 0  # one of each conjugate pair, counted twice in the read-out
+        weight = np.where(mu.imag[keep] > 0, 2.0, 1.0)
+        h = (self._h @ vecs[:, keep])[0] * weight
+        j = np.zeros((h.size, self._j.shape[1]), dtype=complex)
+        j[0] = self._j[0]
+        return (mu[keep], ((w0 * self.dt)[:, None] * bm)[keep],
+                ((w1 * self.dt)[:, None] * bm)[keep], h, j)
+
 
 class TuningProblem(TrainingCost):
     """The PSO objective of :class:`LuenbergerPSO`: poles -> verified gain -> training cost.
@@ -304,6 +365,40 @@ class TuningProblem(TrainingCost):
         except ValueError:
             return np.inf
         return self.cost_of_gain(gain)
+
+    def objectives(self, thetas) -> np.ndarray:
+        """:meth:`objective` of every row of ``thetas``, the observers simulated as one batch.
+
+        The PSO's vectorised objective: each pole set is placed (by the
+        compiled Tits–Yang kernel, equal to SciPy's placement to round-off)
+        and verified as in :meth:`objective`, then all placeable ones are run
+        together by :meth:`TrainingCost.costs_of_gains`. Equal to
+        :meth:`objective` up to that round-off.
+
+        Parameters
+        ----------
+        thetas : array_like, shape (n_particles, 2N)
+            Parameter vectors (see :func:`poles_from_vector`).
+
+        Returns
+        -------
+        ndarray, shape (n_particles,)
+            Costs (N); ``inf`` for pole sets that cannot be placed.
+        """
+        thetas = np.atleast_2d(np.asarray(thetas, dtype=float))
+        out = np.full(thetas.shape[0], np.inf)
+        gains, where = [], []
+        for i, theta in enumerate(thetas):
+            try:
+                gains.append(place_observer(self._a, self._c,
+                                            poles_from_vector(theta, self.n_real),
+                                            compiled=True))
+                where.append(i)
+            except ValueError:
+                continue
+        if gains:
+            out[where] = self.costs_of_gains(gains)
+        return out
 
 
 class LuenbergerPSO(ForceEstimator):
@@ -445,8 +540,8 @@ class LuenbergerPSO(ForceEstimator):
         check.integer("n_particles", self.n_particles, 2)
         check.integer("n_iter", self.n_iter, 1)
         problem = self.tuning_problem(model, dt, training, sensor)
-        res = _pso.minimize(problem.objective, problem.bounds, n_particles=self.n_particles,
-                            n_iter=self.n_iter, random_state=self.random_state)
+        res = _pso.minimize(problem.objectives, problem.bounds, n_particles=self.n_particles,
+                            n_iter=self.n_iter, random_state=self.random_state, vectorized=True)
         if not np.isfinite(res.fun):
             raise RuntimeError("PSO found no placeable pole set; widen freq_range/damping_range")
         self.poles_ = poles_from_vector(res.x, problem.n_real)

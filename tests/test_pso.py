@@ -1,11 +1,20 @@
-"""The particle swarm optimiser of :mod:`estimators._pso`."""
+"""The particle swarm optimiser of :mod:`estimators._pso`, the Tits–Yang placement it
+tunes through, and the batched PSO objective of ``luenberger-pso``."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
+from scipy.signal import place_poles
 
 from estimators import _pso
+from estimators._lti import place_observer, pole_mismatch
+from estimators._yt import place_poles_yt
+from estimators.luenberger_pso import LuenbergerPSO, poles_from_vector, vector_bounds
+from plant import Pantograph
+from plant.sensors import Accelerometer
 
 SHIFT = np.array([0.3, -1.2, 2.0, 0.7])
 
@@ -92,3 +101,95 @@ def test_rejected_candidates_are_inf_and_x0_is_used():
 def test_bad_arguments_raise(kwargs, match):
     with pytest.raises(ValueError, match=match):
         _pso.minimize(lambda x: 0.0, **kwargs)
+
+
+# ------------------------------------------- placement and batched objective
+def _pole_sets(name, n_sets=25):
+    """Random pole sets of the luenberger-pso search box (conjugate pairs, ζ up to 3)."""
+    a, _, c, _ = Pantograph.preset(name).matrices()
+    ns = a.shape[0]
+    out = []
+    for n_real in (0, 2, ns):
+        box = vector_bounds(ns, n_real, (0.05, 200.0), (0.05, 3.0))
+        rng = np.random.default_rng(100 + n_real)
+        for theta in box[:, 0] + (box[:, 1] - box[:, 0]) * rng.random((n_sets, len(box))):
+            out.append(poles_from_vector(theta, n_real))
+    return a, c, out
+
+
+def _scipy_gain(a, c, poles):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return place_poles(a.T, c.T, poles, method="YT", maxiter=2).gain_matrix
+        except ValueError as exc:
+            return str(exc)
+
+
+@pytest.mark.parametrize("name", ["seed", "en50318-2mass"])
+def test_yt_mirror_is_scipy_bit_for_bit(name):
+    a, c, sets = _pole_sets(name)
+    for poles in sets:
+        ref = _scipy_gain(a, c, poles)
+        try:
+            gain = place_poles_yt(a.T, c.T, poles, maxiter=2)
+        except ValueError as exc:
+            gain = str(exc)
+        if isinstance(ref, str):
+            assert gain == ref
+        else:
+            np.testing.assert_array_equal(gain, ref)
+
+
+@pytest.mark.parametrize("name", ["seed", "en50318-2mass"])
+def test_yt_compiled_places_the_poles_and_agrees_with_scipy(name):
+    a, c, sets = _pole_sets(name)
+    rel = []
+    for poles in sets:
+        ref = _scipy_gain(a, c, poles)
+        if isinstance(ref, str):
+            continue
+        gain = place_poles_yt(a.T, c.T, poles, maxiter=2, compiled=True)
+        # the contract: the requested poles, whatever round-off did to the YT sweeps
+        assert pole_mismatch(np.linalg.eigvals(a - gain.T @ c), poles) < 1e-6
+        rel.append(np.abs(gain - ref).max() / np.abs(ref).max())
+    rel = np.array(rel)
+    assert rel.size > 50
+    # same algorithm through other bindings: round-off, amplified where YT is ill-conditioned
+    assert np.median(rel) < 1e-10 and np.mean(rel < 1e-6) > 0.9
+
+
+def _problem(name="en50318-2mass", **kwargs):
+    est = LuenbergerPSO(**kwargs)
+    return est, est.tuning_problem(Pantograph.preset(name), 1e-3, sensor=Accelerometer())
+
+
+@pytest.mark.parametrize("name", ["seed", "en50318-2mass"])
+def test_batched_costs_equal_the_lfilter_cost(name):
+    _, problem = _problem(name)
+    rng = np.random.default_rng(3)
+    box = problem.bounds
+    gains = []
+    for theta in box[:, 0] + (box[:, 1] - box[:, 0]) * rng.random((12, len(box))):
+        try:
+            gains.append(place_observer(problem._a, problem._c,
+                                        poles_from_vector(theta, problem.n_real)))
+        except ValueError:
+            continue
+    assert len(gains) >= 8
+    ref = np.array([problem.cost_of_gain(g) for g in gains])
+    np.testing.assert_allclose(problem.costs_of_gains(gains), ref, rtol=1e-12)
+
+
+def test_pso_fit_equals_the_search_with_scipy_placement():
+    """The fit (compiled placement, batched simulation) == the PSO over the SciPy-exact
+    per-particle objective: same poles, same gain, training cost to round-off."""
+    est, problem = _problem(n_particles=8, n_iter=6, random_state=2)
+    est.fit(Pantograph.preset("en50318-2mass"), 1e-3, sensor=Accelerometer())
+    ref = _pso.minimize(problem.objective, problem.bounds, n_particles=8, n_iter=6,
+                        random_state=2)
+    np.testing.assert_array_equal(est.poles_, poles_from_vector(ref.x, problem.n_real))
+    np.testing.assert_allclose(est.history_, ref.history, rtol=1e-9)
+    assert est.cost_ == pytest.approx(ref.fun, rel=1e-9)
+    # the estimator's gain is SciPy's placement of those poles, bit for bit
+    np.testing.assert_array_equal(est.gain_, _scipy_gain(problem._a, problem._c, est.poles_).T)
