@@ -40,12 +40,35 @@ def cache_dir() -> Path:
     return Path(os.environ.get("PANTOBENCH_CACHE", Path.home() / ".cache" / "pantobench"))
 
 
+def _code_fingerprint(source: str) -> str:
+    """The code of ``source`` without its docstrings and comments, as a stable string.
+
+    The source is parsed (comments and layout vanish), every docstring (the
+    leading string constant of a module, class or function body) is dropped,
+    and the tree is dumped without line numbers, so a docstring or comment
+    edit keeps the fingerprint while any change to the code alters it.
+    """
+    import ast
+    import textwrap
+
+    tree = ast.parse(textwrap.dedent(source))
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) \
+                    and isinstance(body[0].value.value, str):
+                node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree, include_attributes=False)
+
+
 def _key(cat: Catenary, fmax: float) -> str:
     """Content key of the mode cache for ``cat`` and ``fmax``.
 
     Hashes the catenary fields, fmax, the assembled K and M themselves and the
-    source of the functions computing the cached data, so a code change in the
-    element matrices or the residual never reuses stale modes.
+    code (:func:`_code_fingerprint`: docstrings and comments left out) of the
+    functions computing the cached data, so a code change in the element
+    matrices or the residual never reuses stale modes, and a documentation
+    edit does not recompute them.
     """
     import inspect
 
@@ -57,7 +80,7 @@ def _key(cat: Catenary, fmax: float) -> str:
         h.update(mat.data.tobytes())
         h.update(mat.indices.tobytes())
     for fn in (modes, residual, cached_modal_data):
-        h.update(inspect.getsource(fn).encode())
+        h.update(_code_fingerprint(inspect.getsource(fn)).encode())
     return h.hexdigest()[:20]
 
 

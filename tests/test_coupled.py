@@ -170,3 +170,34 @@ def test_simulate_cli_writes_record_and_sensor_files(tmp_path, capsys):
     assert list(acc.columns[:4]) == ["t_s", "acc_1_m_s2", "acc_2_m_s2", "force_true_N"]
     assert np.isclose(acc["t_s"].diff().iloc[1], 1e-3)
     assert not list(tmp_path.glob("*.tmp"))  # atomic writes leave nothing behind
+
+
+def test_mode_cache_key_ignores_docstrings_and_comments_not_code(monkeypatch):
+    """A docstring or comment edit in the functions behind the cached modes keeps the key
+    (no minute-long recomputation); a change to their code alters it."""
+    import inspect
+
+    from plant import modal
+
+    src = 'def f(x):\n    """Doc."""\n    return x + 1  # note\n'
+    fp = modal._code_fingerprint(src)
+    assert modal._code_fingerprint(src.replace("Doc.", "Other doc\n    on two lines.")) == fp
+    assert modal._code_fingerprint(src.replace("# note", "# another note")) == fp
+    assert modal._code_fingerprint('def f(x):\n    return x + 1\n') == fp
+    assert modal._code_fingerprint(src.replace("x + 1", "x + 2")) != fp
+    assert modal._code_fingerprint(src.replace("return", "y = 0\n    return")) != fp
+
+    base = modal._key(CAT, 80.0)
+    real = inspect.getsource
+
+    def edited(marker, new):
+        def getsource(obj):
+            text = real(obj)
+            return text.replace(marker, new, 1) if obj is modal.residual else text
+        return getsource
+
+    doc = inspect.getdoc(modal.residual).splitlines()[0]
+    monkeypatch.setattr(inspect, "getsource", edited(doc, doc + " Edited."))
+    assert modal._key(CAT, 80.0) == base
+    monkeypatch.setattr(inspect, "getsource", edited("return ", "return 0 or "))
+    assert modal._key(CAT, 80.0) != base
