@@ -1,5 +1,10 @@
-"""Plant benchmarks: modal model vs FE oracle on the EN 50318 case at 300 km/h,
-modal real-time factor across speeds, peak memory, one-off mode computation.
+"""Plant benchmarks: pantograph replay (compiled recursion vs the NumPy loop it
+replaced), modal model vs FE oracle on the EN 50318 case at 300 km/h, modal
+real-time factor across speeds, peak memory, one-off mode computation.
+
+The replay rows run in this process, both implementations on the same record
+in the same run (best of several calls; the NumPy loop on a shorter record,
+its cost per sample does not depend on the length).
 
 Each model runs in a fresh subprocess pinned to one BLAS thread, so wall
 time is "one core" and the peak RSS is the run's own. Inside it the same run
@@ -17,6 +22,12 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
+
+import numpy as np
+
+from plant import Pantograph
+from plant.pantograph import _replay_loop
 
 _CHILD = r"""
 import json, resource, sys, time
@@ -49,8 +60,37 @@ def _child(model: str, speed: float, cache: str | None = None, kernel="compiled"
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def run() -> list[dict]:
+def _best(fn, repeats: int) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _replay_rows() -> list[dict]:
+    pan = Pantograph.preset("seed")
+    rng = np.random.default_rng(0)
+    force = pan.static_force + np.cumsum(rng.normal(0.0, 1.0, 200_000))
+    pan.replay(1e-3, force[:10])  # load the compiled kernel (numba cache) once
     rows = []
+    for n in (5_000, 200_000):
+        wall = _best(lambda n=n: pan.replay(1e-3, force[:n]), 7)
+        rows.append({"benchmark": "replay (compiled recursion)", "metric": "samples/s",
+                     "value": n / wall, "unit": "1/s",
+                     "note": f"{n} samples, seed pantograph, best of 7; target >= 1e7"})
+    n_old = 20_000
+    old = n_old / _best(lambda: _replay_loop(pan, 1e-3, force[:n_old]), 2)
+    rows.append({"benchmark": "replay (NumPy loop, before)", "metric": "samples/s",
+                 "value": old, "unit": "1/s", "note": f"{n_old} samples, best of 2"})
+    rows.append({"benchmark": "replay", "metric": "compiled / loop ratio",
+                 "value": rows[0]["value"] / old, "unit": "x", "note": "5000-sample records"})
+    return rows
+
+
+def run() -> list[dict]:
+    rows = _replay_rows()
     with tempfile.TemporaryDirectory() as tmp:  # cold cache: one-off mode computation
         cold = _child("modal", 300.0, cache=tmp)
     rows.append({"benchmark": "modal modes (once per geometry)", "metric": "wall",

@@ -337,15 +337,24 @@ class Pantograph:
         Exact discretisation for a force varying linearly between samples
         (first-order hold), via the matrix exponential of the augmented system
         ``[[A, B, 0], [0, 0, I/dt], [0, 0, 0]] dt``. The recursion
-        ``x[i] = Φ x[i-1] + (G1 - G2) p[i-1] + G2 p[i]`` runs in a compiled
-        kernel (:mod:`plant._replay_kernel`) in the physical basis, so it is
+        ``x[i] = Φ x[i-1] + (G1 - G2) p[i-1] + G2 p[i]`` and the outputs
+        ``C x[i] + D p[i]`` run in one compiled pass
+        (:mod:`plant._replay_kernel`) in the physical basis, so it is
         the plain matrix loop up to summation order (``tests/test_pantograph.py``
         checks it against that loop to 1e-9) and needs no modal change of basis
         that an overdamped or repeated mode could make ill-conditioned.
         """
-        from scipy.linalg import expm
-
         from ._replay_kernel import foh_states  # numba import deferred to the first replay
+
+        p, phi, g0, g1, c, d = self._replay_setup(dt, force)
+        x = np.empty((p.size, phi.shape[0]))
+        acc = np.empty((p.size, c.shape[0]))
+        foh_states(phi, g0, g1, np.ascontiguousarray(c), np.ascontiguousarray(d[:, 0]), p, x, acc)
+        return x, acc
+
+    def _replay_setup(self, dt, force):
+        """Checked force deviation and the FOH matrices ``(p, Φ, G0, G1, C, D)`` of a replay."""
+        from scipy.linalg import expm
 
         dt = float(check.positive_array("dt", dt))
         p = check.finite_array("force", force)
@@ -360,7 +369,18 @@ class Pantograph:
         big[ns, ns + 1] = 1.0
         e = expm(big)
         phi, g1, g2 = e[:ns, :ns], e[:ns, ns], e[:ns, ns + 1]
-        x = foh_states(np.ascontiguousarray(phi), g1 - g2, np.ascontiguousarray(g2), p,
-                       np.empty((p.size, ns)))
-        acc = x @ c.T + np.outer(p, d[:, 0])
-        return x, acc
+        return p, np.ascontiguousarray(phi), g1 - g2, np.ascontiguousarray(g2), c, d
+
+
+def _replay_loop(pantograph: Pantograph, dt: float, force) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`Pantograph.replay` as a NumPy loop, one matrix-vector product per sample.
+
+    The original implementation, kept as the reference the compiled recursion
+    is tested against (``tests/test_pantograph.py``) and timed against
+    (``benchmarks/bench_plant.py``).
+    """
+    p, phi, g0, g1, c, d = pantograph._replay_setup(dt, force)
+    x = np.zeros((p.size, phi.shape[0]))
+    for i in range(1, p.size):
+        x[i] = phi @ x[i - 1] + g0 * p[i - 1] + g1 * p[i]
+    return x, x @ c.T + np.outer(p, d[:, 0])

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from plant import Pantograph
+from plant.pantograph import _replay_loop
 
 
 def seed_equations(m, k, c):
@@ -112,26 +113,6 @@ def test_replay_agrees_with_python_control():
     np.testing.assert_allclose(acc, resp.outputs.T, atol=1e-6 * np.abs(acc).max())
 
 
-def replay_loop_reference(pantograph, dt, force):
-    """The original ``Pantograph.replay``: the same FOH matrices, one NumPy matrix-vector
-    product per sample. Kept as the reference the compiled replay must equal."""
-    from scipy.linalg import expm
-
-    p = np.asarray(force, dtype=float) - pantograph.static_force
-    a, b, c, d = pantograph.matrices()
-    ns = a.shape[0]
-    big = np.zeros((ns + 2, ns + 2))
-    big[:ns, :ns] = a * dt
-    big[:ns, ns] = b[:, 0] * dt
-    big[ns, ns + 1] = 1.0
-    e = expm(big)
-    phi, g1, g2 = e[:ns, :ns], e[:ns, ns], e[:ns, ns + 1]
-    x = np.zeros((p.size, ns))
-    for i in range(1, p.size):
-        x[i] = phi @ x[i - 1] + (g1 - g2) * p[i - 1] + g2 * p[i]
-    return x, x @ c.T + np.outer(p, d[:, 0])
-
-
 @pytest.mark.parametrize("pantograph", [
     Pantograph.preset("seed"),
     Pantograph.preset("en50318-2mass"),
@@ -140,12 +121,13 @@ def replay_loop_reference(pantograph, dt, force):
     Pantograph((10.0, 5.0, 3.0), (0.0, 8000.0, 5000.0), (20.0, 2.0, 4000.0)),
 ])
 def test_replay_equals_the_reference_loop(pantograph):
-    """Compiled replay == the NumPy loop to 1e-9 of the largest value, states and accelerations."""
+    """Compiled replay == the original NumPy loop (plant.pantograph._replay_loop) to 1e-9 of
+    the largest value, states and accelerations."""
     rng = np.random.default_rng(11)
     dt = 1e-3
     force = pantograph.static_force + np.cumsum(rng.normal(0.0, 2.0, 5000))
     states, acc = pantograph.replay(dt, force)
-    x_ref, acc_ref = replay_loop_reference(pantograph, dt, force)
+    x_ref, acc_ref = _replay_loop(pantograph, dt, force)
     assert states.shape == x_ref.shape and acc.shape == acc_ref.shape
     np.testing.assert_allclose(states, x_ref, rtol=0, atol=1e-9 * np.abs(x_ref).max())
     np.testing.assert_allclose(acc, acc_ref, rtol=0, atol=1e-9 * np.abs(acc_ref).max())
