@@ -3,25 +3,34 @@
 Rows (all measured in this run, side by side):
 
 - ``luenberger-pso fit``: wall and CPU time of ``LuenbergerPSO().fit(model, dt,
-  sensor=Accelerometer())`` with the default budget (target <= 15 s on one
-  core; the CPU time is the figure to read on a shared machine) and
-  evaluations per second, per preset;
+  sensor=Accelerometer())`` with the default budget (target <= 10 s at 1 kHz;
+  the CPU time is the figure to read on a shared machine) and evaluations per
+  second, per preset;
+- ``PSO generation``: CPU time of one generation (30 particles) evaluated as
+  before (SciPy's ``place_poles`` and the per-particle ``lfilter``
+  simulation, one particle after the other) and as ``fit`` does now (compiled
+  placement, all observers in one compiled batch), on the same particles in
+  the same run, and their ratio;
 - ``<estimator> estimate``: samples/s of ``estimate`` on a 60 s record at
   1 kHz (best of 3), for ``luenberger-pso``, ``uio``, ``jis``;
 - ``PSO vs DE``: final training cost (N) of the default PSO and of
   ``scipy.optimize.differential_evolution`` on the same objective with the
-  same number of objective evaluations (no polishing), and their ratio.
+  same number of objective evaluations (no polishing; both on the batched
+  objective), and their ratio.
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
 from scipy.optimize import differential_evolution
+from scipy.signal import place_poles
 
+from estimators._lti import YT_MAXITER, _verify, check_poles
 from estimators.jis import JointInputStateEstimator
-from estimators.luenberger_pso import LuenbergerPSO
+from estimators.luenberger_pso import LuenbergerPSO, poles_from_vector
 from estimators.training import synthetic_training
 from estimators.uio import UnknownInputObserver
 from plant import Pantograph
@@ -45,6 +54,46 @@ def _throughput(est, acc, f0, repeats=3):
     return acc.shape[0] / best
 
 
+def _objective_before(problem, theta) -> float:
+    """The objective as evaluated before batching: SciPy's YT placement, verified, then the
+    per-particle lfilter simulation (the rarely taken Ackermann fallback left out)."""
+    try:
+        poles = check_poles(poles_from_vector(theta, problem.n_real), problem._a.shape[0])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            gain = place_poles(problem._a.T, problem._c.T, poles, method="YT",
+                               maxiter=YT_MAXITER).gain_matrix.T
+    except ValueError:
+        return np.inf
+    if _verify(problem._a, problem._c, gain, poles) is not None:
+        return np.inf
+    return problem.cost_of_gain(gain)
+
+
+def _generation_rows(name) -> list[dict]:
+    problem = LuenbergerPSO().tuning_problem(Pantograph.preset(name), DT,
+                                             sensor=Accelerometer())
+    box = problem.bounds
+    swarm = box[:, 0] + (box[:, 1] - box[:, 0]) * np.random.default_rng(0).random((30, len(box)))
+    problem.objectives(swarm[:2])  # compiled kernels loaded
+    c0 = time.process_time()
+    before = np.array([_objective_before(problem, x) for x in swarm])
+    c1 = time.process_time()
+    after = problem.objectives(swarm)
+    c2 = time.process_time()
+    ok = np.isfinite(before) & np.isfinite(after)
+    agree = float(np.max(np.abs(after[ok] - before[ok]) / before[ok])) if ok.any() else np.nan
+    bench = f"PSO generation {name}"
+    return [
+        {"benchmark": bench, "metric": "CPU before", "value": c1 - c0, "unit": "s",
+         "note": "30 particles: SciPy place_poles + lfilter, one by one"},
+        {"benchmark": bench, "metric": "CPU after", "value": c2 - c1, "unit": "s",
+         "note": "compiled placement + one compiled batch"},
+        {"benchmark": bench, "metric": "before / after", "value": (c1 - c0) / (c2 - c1),
+         "unit": "x", "note": f"largest relative cost difference {agree:.1e}"},
+    ]
+
+
 def run() -> list[dict]:
     rows = []
     fitted = {}
@@ -56,9 +105,12 @@ def run() -> list[dict]:
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         fitted[name] = est
         rows.append(_row(f"luenberger-pso fit {name}", "wall time", wall, "s",
-                         f"{est.n_particles}x{est.n_iter} = {est.nfev_} evals, target <= 15 s"))
+                         f"{est.n_particles}x{est.n_iter} = {est.nfev_} evals, target <= 10 s"))
         rows.append(_row(f"luenberger-pso fit {name}", "CPU time", cpu, "s", "default sensor"))
         rows.append(_row(f"luenberger-pso fit {name}", "evaluations/s", est.nfev_ / wall, "1/s"))
+
+    for name in PRESETS:
+        rows += _generation_rows(name)
 
     model = Pantograph.preset("benchmark-3mass")
     record = synthetic_training(model, DT, seed=99, duration=60.0)
@@ -76,9 +128,10 @@ def run() -> list[dict]:
         popsize = 5
         maxiter = est.nfev_ // (popsize * dim) - 1
         t0 = time.perf_counter()
-        de = differential_evolution(problem.objective, problem.bounds, popsize=popsize,
-                                    maxiter=maxiter, tol=0, seed=0, polish=False,
-                                    init="latinhypercube")
+        de = differential_evolution(lambda x, p=problem: p.objectives(np.atleast_2d(x.T)),
+                                    problem.bounds, popsize=popsize, maxiter=maxiter, tol=0,
+                                    seed=0, polish=False, init="latinhypercube",
+                                    vectorized=True, updating="deferred")
         wall = time.perf_counter() - t0
         note = f"{de.nfev} DE evals vs {est.nfev_} PSO evals, same objective"
         rows.append(_row(f"PSO vs DE {name}", "PSO final cost", est.cost_, "N", note))
