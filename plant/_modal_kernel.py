@@ -62,13 +62,17 @@ def _solve_local(psi_c, psi_d, w_cc, w_cd, w_dc, w_dd, active_prev):
 @njit(cache=True)
 def modal_loop(q, qd, qdd, z, zd, zdd, nmc, keff, cdamp, phi_cw, s_phi, fb_drop_t, res_cwd,
                res_sct, s_block, blocks, phi_sup, sup_c, sup_d, elem, pos, wts, w0s, head0, pm, pc,
-               pk_inv, b_p, pan_comp, f0, k_c, k_d, t0,
+               pk_inv, b_p, pan_comp, f0, k_c, k_d, t0, s_resp, pos_resp,
                out_force, out_states, out_acc, out_uplift, out_slack):
     """Integrate from step 1 to the end; arrays ``out_*`` are filled in place.
 
     ``nmc`` = (a0, a1, a2, a3, a4, a5, dt, γ) Newmark constants; ``pos``/``wts``
     the CW dof positions and Hermite weights of the contact point per step;
     ``res_*`` the static-residual tables of plant/modal.py (by CW position).
+    ``s_resp[pos_resp[i, k]]`` is ``s_phi @ (phi_cw[pos[i, k]] / keff)``, the
+    dropper-space response to a unit force on that CW dof, tabulated once per
+    run: it replaces the second half of the per-step product with the dropper
+    mode shapes (the kernel's dominant cost, a stream of ``s_phi`` from L3).
     """
     a0, a1, a2, a3, a4, a5, dt, gam = nmc
     n_steps = out_force.size
@@ -77,7 +81,6 @@ def modal_loop(q, qd, qdd, z, zd, zdd, nmc, keff, cdamp, phi_cw, s_phi, fb_drop_
     nd = s_phi.shape[0]
     active = np.zeros(nd, np.bool_)
     w_dd = -k_d * s_block
-    x2 = np.empty((n, 2))  # columns: predictor q_lin, response to a unit contact force
     q_lin = np.empty(n)
     resp_c = np.empty(n)
     for i in range(1, n_steps):
@@ -93,8 +96,6 @@ def modal_loop(q, qd, qdd, z, zd, zdd, nmc, keff, cdamp, phi_cw, s_phi, fb_drop_
             rc_m = pc_m / keff[m]
             q_lin[m] = ql
             resp_c[m] = rc_m
-            x2[m, 0] = ql
-            x2[m, 1] = rc_m
             c_lin += pc_m * ql
             c_self += pc_m * rc_m
         r = pm @ (a0 * z + a2 * zd + a3 * zdd) + pc @ (a1 * z + a4 * zd + a5 * zdd) - b_p * f0
@@ -102,12 +103,15 @@ def modal_loop(q, qd, qdd, z, zd, zdd, nmc, keff, cdamp, phi_cw, s_phi, fb_drop_
         blk = blocks[elem[i]]
         psi_c = k_c * (head0 + z_lin[npn - 1] - w0s[i] - c_lin)
         w_cc = -k_c * (c_self + np.dot(w, blk @ w) + pan_comp)
-        sx = s_phi @ x2  # one pass over the dropper mode shapes for both columns
-        psi_d = -(t0 + k_d * sx[:, 0])
-        s_c = sx[:, 1] + w[0] * res_sct[p[0]] + w[1] * res_sct[p[1]] + w[2] * res_sct[p[2]] \
+        pr = pos_resp[i]
+        s_lin = s_phi @ q_lin
+        s_unit = w[0] * s_resp[pr[0]] + w[1] * s_resp[pr[1]] + w[2] * s_resp[pr[2]] \
+            + w[3] * s_resp[pr[3]]
+        psi_d = -(t0 + k_d * s_lin)
+        s_c = s_unit + w[0] * res_sct[p[0]] + w[1] * res_sct[p[1]] + w[2] * res_sct[p[2]] \
             + w[3] * res_sct[p[3]]
         # reciprocity: the modal part of the CW displacement per unit correction is -s_c
-        cd = -sx[:, 1] + w[0] * res_cwd[p[0]] + w[1] * res_cwd[p[1]] + w[2] * res_cwd[p[2]] \
+        cd = -s_unit + w[0] * res_cwd[p[0]] + w[1] * res_cwd[p[1]] + w[2] * res_cwd[p[2]] \
             + w[3] * res_cwd[p[3]]
         lam, tau, act = _solve_local(psi_c, psi_d, w_cc, -k_c * cd, -k_d * s_c, w_dd, active)
         for m in range(n):

@@ -14,6 +14,7 @@ keyed by a hash of every catenary field that changes K or M.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -70,8 +71,6 @@ def _key(cat: Catenary, fmax: float) -> str:
     matrices or the residual never reuses stale modes, and a documentation
     edit does not recompute them.
     """
-    import inspect
-
     d = asdict(cat)
     payload = json.dumps({k: d[k] for k in _MODE_FIELDS} | {"fmax": float(fmax),
                          "v": _CACHE_VERSION}, sort_keys=True, default=str)
@@ -79,9 +78,17 @@ def _key(cat: Catenary, fmax: float) -> str:
     for mat in cat.mesh.matrices_lumped:
         h.update(mat.data.tobytes())
         h.update(mat.indices.tobytes())
-    for fn in (modes, residual, cached_modal_data):
-        h.update(_code_fingerprint(inspect.getsource(fn)).encode())
+    h.update(_code_key().encode())
     return h.hexdigest()[:20]
+
+
+@functools.lru_cache(maxsize=1)
+def _code_key() -> str:
+    """Fingerprints of the functions computing the cached data (fixed for a process)."""
+    import inspect
+
+    return "".join(_code_fingerprint(inspect.getsource(fn))
+                   for fn in (modes, residual, cached_modal_data))
 
 
 def modes(cat: Catenary, fmax: float) -> tuple[np.ndarray, np.ndarray]:
@@ -202,7 +209,8 @@ def cached_modal_data(cat: Catenary, fmax: float) -> dict[str, np.ndarray]:
     """What the modal solver needs for ``cat`` up to ``fmax`` Hz, cached on disk.
 
     Read from the cache (:func:`cache_dir`) if present, else computed (about a
-    minute for the EN 50318 line) and stored atomically. Mode shapes are kept
+    minute for the EN 50318 line) and stored atomically; the last one is also
+    kept in memory for the next run in the same process (read-only arrays). Mode shapes are kept
     only where the solver reads them: the CW dofs (``phi_cw``, by CW
     position), the dropper s (``s_phi``) and the supports (``phi_sup``).
 
@@ -223,9 +231,11 @@ def cached_modal_data(cat: Catenary, fmax: float) -> dict[str, np.ndarray]:
         ``sup_contact``).
     """
     path = cache_dir() / f"modal-{_key(cat, fmax)}.npz"
+    if path in _LOADED:
+        return dict(_LOADED[path])
     if path.exists():
         with np.load(path) as data:
-            return {k: data[k] for k in data.files}
+            return _remember(path, {k: data[k] for k in data.files})
     mesh = cat.mesh
     omega, phi = modes(cat, fmax)
     res = residual(cat, omega, phi)
@@ -244,7 +254,21 @@ def cached_modal_data(cat: Catenary, fmax: float) -> dict[str, np.ndarray]:
         "sup_drop": res["sup_drop"],
     }
     atomic_write(path, lambda fh: np.savez(fh, **out))
-    return out
+    return _remember(path, out)
+
+
+#: The last modal data read or computed in this process, by cache path: a study
+#: runs many coupled runs on one line, and reading ~100 MB of npz costs more than
+#: a run's time loop. One entry, arrays read-only (solvers only read them).
+_LOADED: dict[Path, dict[str, np.ndarray]] = {}
+
+
+def _remember(path: Path, data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    for arr in data.values():
+        arr.flags.writeable = False
+    _LOADED.clear()
+    _LOADED[path] = data
+    return dict(data)
 
 
 class ModalSolver(CatenarySolver):
@@ -426,11 +450,15 @@ class ModalSolver(CatenarySolver):
         pos = np.where(fixed, 0, self.cw_pos[np.where(fixed, 0, idx)])
         w = np.where(fixed, 0.0, w)
         nmc = np.array([nm.a0, nm.a1, nm.a2, nm.a3, nm.a4, nm.a5, nm.dt, GAMMA])
+        # dropper-space response to a unit force on each CW dof the contact visits
+        visited, pos_resp = np.unique(pos, return_inverse=True)
+        s_resp = (self.phi_cw[visited] / self.keff) @ self.s_phi.T
         modal_loop(self.q.copy(), self.qd.copy(), self.qdd.copy(), pan.u.copy(), pan.v.copy(),
                    pan.a.copy(), nmc, self.keff, self.cdamp, self.phi_cw, self.s_phi,
                    np.ascontiguousarray(self.fb_drop.T), self.res_cw_drop,
                    self.res_s_contact_t, self.s_block_total, self.blocks, self.phi_sup,
                    self.res_sup_contact_t, self.res_sup_drop, e, pos, w, w0s, float(head0),
                    pan.m, pan.c, pan.keff_inv, pan.b_p, float(pan.compliance), float(f0),
-                   float(k_c), float(k_d), t0, out["force"], out["states"], out["acc"],
+                   float(k_c), float(k_d), t0, np.ascontiguousarray(s_resp),
+                   pos_resp.reshape(pos.shape), out["force"], out["states"], out["acc"],
                    out["uplift"], out["slack"])

@@ -187,6 +187,7 @@ def test_mode_cache_key_ignores_docstrings_and_comments_not_code(monkeypatch):
     assert modal._code_fingerprint(src.replace("x + 1", "x + 2")) != fp
     assert modal._code_fingerprint(src.replace("return", "y = 0\n    return")) != fp
 
+    modal._code_key.cache_clear()  # the fingerprints are computed once per process
     base = modal._key(CAT, 80.0)
     real = inspect.getsource
 
@@ -198,6 +199,11 @@ def test_mode_cache_key_ignores_docstrings_and_comments_not_code(monkeypatch):
 
     doc = inspect.getdoc(modal.residual).splitlines()[0]
     monkeypatch.setattr(inspect, "getsource", edited(doc, doc + " Edited."))
+    modal._code_key.cache_clear()
     assert modal._key(CAT, 80.0) == base
     monkeypatch.setattr(inspect, "getsource", edited("return ", "return 0 or "))
+    modal._code_key.cache_clear()
     assert modal._key(CAT, 80.0) != base
+    monkeypatch.undo()
+    modal._code_key.cache_clear()
+    assert modal._key(CAT, 80.0) == base
