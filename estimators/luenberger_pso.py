@@ -88,8 +88,7 @@ poles (natural frequency Hz / damping) are: ``seed`` 0.35/0.08 (pair),
 0.37/0.48 (pairs), 2.81 and 0.27 (reals); ``en50318-2mass`` 0.10/0.29
 (pair), 11.0 and 11.0 (reals). None is on the ``freq_range`` box edge any
 more (before, 5 of 6 sat on 0.05 Hz: the search box, not the PSO, chose
-them), so the box stays. Fit time 7-10 s of CPU per preset (30 x 40;
-wall 19-26 s measured on a shared, loaded 2-core machine).
+them), so the box stays. Fit times: ``benchmarks/bench_pso.py``.
 
 PSO against hand-placed poles, on held-out records
 (``synthetic_training`` seeds 100-102 through the default sensor, never
@@ -140,6 +139,18 @@ combined output is the fallback. Every gain is verified: the eigenvalues of
 :data:`~estimators._lti.MAX_GAIN` and the eigenvector condition number <=
 :data:`~estimators._lti.MAX_COND`; otherwise the gain is rejected
 (``ValueError`` for poles passed by the user).
+
+The search evaluates each generation as one batch
+(:meth:`TuningProblem.objectives`): every pole set is placed by the compiled
+Tits–Yang kernel (:mod:`estimators._yt_kernel`, SciPy's algorithm; its gains
+equal SciPy's to round-off, amplified where the placement is ill-conditioned)
+and all placeable observers are simulated in one compiled pass
+(:mod:`estimators._observer_kernel`). The fitted poles' gain ``gain_`` is
+then placed by :func:`estimators._yt.place_poles_yt`, SciPy's arithmetic bit
+for bit. The change of the search's placement can alter a comparison between
+two candidates only when their costs tie to within that round-off; on the
+three presets with ``random_state = 0`` and in ``tests/test_pso.py`` the
+fitted poles are bit-identical to the search with SciPy's placement.
 
 Discretisation
 --------------
