@@ -39,12 +39,14 @@ cat = Catenary.preset("en50318-2002")
 t_modes = 0.0
 if model == "modal":
     t = time.perf_counter(); cached_modal_data(cat, 80.0); t_modes = time.perf_counter() - t
-walls = []
+walls, cpus = [], []
 for _ in range(3):
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     rec = run(cat, Pantograph.preset("en50318-2mass"), speed, model=model, kernel=kernel)
     walls.append(time.perf_counter() - t)
-print(json.dumps({"first": walls[0], "wall": min(walls[1:]), "sim": float(rec.t[-1]),
+    cpus.append(time.process_time() - c)
+print(json.dumps({"first": walls[0], "wall": min(walls[1:]), "cpu": min(cpus[1:]),
+                  "steps": int(rec.t.size), "sim": float(rec.t[-1]),
                   "modes": t_modes,
                   "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 """
@@ -118,6 +120,11 @@ def run() -> list[dict]:
          "unit": "s", "note": "steady state (best of runs 2-3)"},
         {"benchmark": "EN 50318 300 km/h", "metric": "FE / modal wall ratio",
          "value": fe["wall"] / modal["wall"], "unit": "x", "note": "steady state; target >= 20x"},
+        {"benchmark": "EN 50318 300 km/h modal", "metric": "CPU per step", "value":
+         modal["cpu"] / modal["steps"] * 1e6, "unit": "us", "note": "steady state, whole run"},
+        {"benchmark": "EN 50318 300 km/h", "metric": "FE / modal CPU ratio",
+         "value": fe["cpu"] / modal["cpu"], "unit": "x",
+         "note": "steady state; CPU time, the figure to read on a shared machine; target >= 30x"},
         {"benchmark": "EN 50318 300 km/h", "metric": "FE / modal(Python loop) ratio",
          "value": fe["wall"] / modal_py["wall"], "unit": "x", "note": "what the JIT buys"},
         {"benchmark": "EN 50318 300 km/h modal", "metric": "peak RSS", "value": modal["rss_mb"],

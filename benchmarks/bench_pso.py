@@ -15,8 +15,7 @@ Rows (all measured in this run, side by side):
   1 kHz (best of 3), for ``luenberger-pso``, ``uio``, ``jis``;
 - ``PSO vs DE``: final training cost (N) of the default PSO and of
   ``scipy.optimize.differential_evolution`` on the same objective with the
-  same number of objective evaluations (no polishing; both on the batched
-  objective), and their ratio.
+  same number of objective evaluations (no polishing), and their ratio.
 """
 
 from __future__ import annotations
@@ -128,10 +127,9 @@ def run() -> list[dict]:
         popsize = 5
         maxiter = est.nfev_ // (popsize * dim) - 1
         t0 = time.perf_counter()
-        de = differential_evolution(lambda x, p=problem: p.objectives(np.atleast_2d(x.T)),
-                                    problem.bounds, popsize=popsize, maxiter=maxiter, tol=0,
-                                    seed=0, polish=False, init="latinhypercube",
-                                    vectorized=True, updating="deferred")
+        de = differential_evolution(problem.objective, problem.bounds, popsize=popsize,
+                                    maxiter=maxiter, tol=0, seed=0, polish=False,
+                                    init="latinhypercube")
         wall = time.perf_counter() - t0
         note = f"{de.nfev} DE evals vs {est.nfev_} PSO evals, same objective"
         rows.append(_row(f"PSO vs DE {name}", "PSO final cost", est.cost_, "N", note))
