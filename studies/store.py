@@ -10,7 +10,13 @@
 * ``failures``: one row per estimator label that raised or returned
   non-finite values in a task, with its message;
 * ``series_truth`` / ``series_estimate``: the example time series
-  (uncertainty 0, draw 0), arrays stored as ``.npy`` bytes.
+  (uncertainty 0, draw 0), arrays stored as ``.npy`` bytes;
+* ``stops``: per (speed, level) cell of an ``--until-settled`` run, how many
+  random draws it got and why it stopped (:meth:`Store.write_stops`).
+
+Columns added to :data:`SCORE_COLUMNS` after a store was written (the oracle
+twin's :data:`OPTIONAL_COLUMNS`) read as NaN from that store, and a resume
+adds them to its table, so old stores stay readable and resumable.
 
 Everything a task produced is written in one transaction together with its
 ``tasks`` row, so a study killed at any moment (SIGKILL included) holds each
@@ -45,11 +51,18 @@ SCORE_COLUMNS = KEY_COLUMNS + [
     "est_mean_N", "est_std_N", "est_stat_max_N", "est_stat_min_N", "est_max_N", "est_min_N",
     "est_kurtosis", "task_key", "wall_s",
 ]
+#: Oracle-twin scores (the estimator re-designed on the drawn true pantograph): same
+#: meaning as ``nrmse_dyn``, ``mean_err_N``, ``std_err_pct``; NaN where a row has none.
+OPTIONAL_COLUMNS = ["nrmse_dyn_twin", "mean_err_N_twin", "std_err_pct_twin"]
+SCORE_COLUMNS += OPTIONAL_COLUMNS
+#: Columns of the stops table.
+STOP_COLUMNS = ["speed_kmh", "uncertainty_pct", "n_draws", "reason"]
 FAILURE_COLUMNS = ["task_key", "speed_kmh", "uncertainty_pct", "draw", "sensor_case", "label",
                    "message"]
 _TYPES = {"speed_kmh": "REAL", "uncertainty_pct": "REAL", "draw": "INTEGER",
           "sensor_case": "TEXT", "label": "TEXT", "sensor_told": "INTEGER", "estimator": "TEXT",
-          "online": "INTEGER", "task_key": "TEXT", "message": "TEXT"}
+          "online": "INTEGER", "task_key": "TEXT", "message": "TEXT", "n_draws": "INTEGER",
+          "reason": "TEXT"}
 _BOOL = ("sensor_told", "online")
 
 
@@ -75,6 +88,7 @@ CREATE TABLE IF NOT EXISTS series_truth (speed_kmh REAL, sensor_case TEXT, dt RE
 CREATE TABLE IF NOT EXISTS series_estimate (speed_kmh REAL, sensor_case TEXT, label TEXT,
                                             estimate BLOB, variance BLOB,
                                             UNIQUE (speed_kmh, sensor_case, label));
+CREATE TABLE IF NOT EXISTS stops ({_cols(STOP_COLUMNS)}, UNIQUE (speed_kmh, uncertainty_pct));
 """
 
 
@@ -124,6 +138,19 @@ class Store:
             self._con.execute("PRAGMA synchronous=NORMAL")
         return self._con
 
+    def _columns(self, table: str) -> list[str]:
+        return [r[1] for r in self._connect().execute(f"PRAGMA table_info({_q(table)})")]
+
+    def _upgrade(self) -> None:
+        """Add the tables and score columns a store written by older code lacks."""
+        con = self._connect()
+        with con:
+            con.executescript(_SCHEMA)
+            have = set(self._columns("scores"))
+            for c in SCORE_COLUMNS:
+                if c not in have:
+                    con.execute(f"ALTER TABLE scores ADD COLUMN {_q(c)} {_TYPES.get(c, 'REAL')}")
+
     def close(self) -> None:
         """Close the connection (reopened on the next call)."""
         if self._con is not None:
@@ -139,6 +166,10 @@ class Store:
             con.executescript(_SCHEMA)
         con.close()
         self.update_meta(meta)
+
+    def upgrade(self) -> None:
+        """Bring an existing store's schema up to this code's (resume of an older store)."""
+        self._upgrade()
 
     def check_same(self, config_hash_: str, study: str) -> None:
         """Refuse (InputError) if the stored study has another configuration."""
@@ -190,6 +221,19 @@ class Store:
             con.execute("INSERT INTO tasks VALUES (?, ?, ?, ?)",
                         (task_key, result.wall_s, len(result.rows), len(result.failures)))
 
+    def write_stops(self, rows) -> None:
+        """Record, per (speed, level) cell, its random draws and why drawing stopped.
+
+        Parameters
+        ----------
+        rows : iterable of dict
+            Keys :data:`STOP_COLUMNS`; a cell already recorded is replaced.
+        """
+        con = self._connect()
+        with con:
+            con.executemany("INSERT OR REPLACE INTO stops VALUES (?, ?, ?, ?)",
+                            [_row(r, STOP_COLUMNS) for r in rows])
+
     # ---------------------------------------------------------------- reads
     def meta(self) -> dict:
         """The study's metadata (see the report contract), key -> value."""
@@ -208,13 +252,27 @@ class Store:
         """Failed (task, label) rows: :data:`FAILURE_COLUMNS`."""
         return self._frame("failures", FAILURE_COLUMNS)
 
-    def _frame(self, table: str, columns):
+    def stops(self):
+        """Per-cell draw counts and stop reasons of ``--until-settled`` runs (:data:`STOP_COLUMNS`).
+
+        Empty for a fixed-N study or a store written before the table existed.
+        """
+        if "stops" not in {r[0] for r in self._connect().execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table'")}:
+            import pandas as pd
+
+            return pd.DataFrame(columns=STOP_COLUMNS)
+        return self._frame("stops", STOP_COLUMNS, order=STOP_COLUMNS[:2])
+
+    def _frame(self, table: str, columns, order=KEY_COLUMNS):
         import pandas as pd
 
-        order = ", ".join(_q(c) for c in KEY_COLUMNS)
+        have = set(self._columns(table))
+        present = [c for c in columns if c in have]
         cur = self._connect().execute(
-            f"SELECT {', '.join(_q(c) for c in columns)} FROM {table} ORDER BY {order}")
-        df = pd.DataFrame(cur.fetchall(), columns=columns)
+            f"SELECT {', '.join(_q(c) for c in present)} FROM {table} "
+            f"ORDER BY {', '.join(_q(c) for c in order)}")
+        df = pd.DataFrame(cur.fetchall(), columns=present).reindex(columns=columns)
         for c in columns:
             kind = _TYPES.get(c, "REAL")
             if c in _BOOL:
@@ -248,7 +306,7 @@ class Store:
 def _row(r: dict, columns) -> tuple:
     out = []
     for c in columns:
-        v = r[c]
+        v = r.get(c) if c in OPTIONAL_COLUMNS else r[c]  # a missing optional one: NULL
         if isinstance(v, (bool, np.bool_)):
             v = int(v)
         elif isinstance(v, np.integer):

@@ -1,0 +1,446 @@
+"""Verdicts from the stored per-draw scores: who is best, and by how much we know it.
+
+Pure functions of ``store.scores()`` (one row per speed, uncertainty level,
+draw, sensor case and estimator label) and the study's entropy. The report
+(:mod:`studies.report`), ``verdict.csv`` and the ``--until-settled`` loop of
+:mod:`studies.runner` all read the verdict from here, so they cannot disagree.
+
+The experiment is paired
+------------------------
+Every estimator of a draw sees the same true pantograph, start and noise
+(common random numbers, :func:`studies.tasks.draw_seeds`), so estimators are
+compared on per-draw differences, not on two independent samples (Demšar,
+"Statistical comparisons of classifiers over multiple data sets", JMLR 7,
+2006). Only the random draws (``draw >= 0``) enter: the deterministic corner
+is one extreme point, not a sample of the distribution. A draw on which an
+estimator of the group failed (no row) is dropped for the whole group, so
+every comparison keeps its pairing.
+
+Ranking statistic
+-----------------
+The 95th percentile of the dynamic NRMSE over draws (:data:`METRIC`,
+:data:`QUANTILE`): the error a user must expect on a bad day, which a mean
+would hide, and the quantity the report ranked by before. Its 95 %
+confidence interval is the distribution-free order-statistic interval
+(:func:`order_statistic_ci`): exact coverage >= 95 % for any continuous
+distribution, no resampling; with fewer than 72 draws no order statistic
+bounds the 95th percentile from above and ``ci_high`` is NaN (unbounded),
+which is what 10 draws honestly say.
+
+Paired differences
+------------------
+For every pair of one role (online / offline) the difference of their p95
+and of their means, each with a 95 % percentile-bootstrap interval, from
+:data:`N_BOOT` resamples of whole draws (the rows of the draw x estimator
+matrix, so the pairing is kept), and the Wilcoxon signed-rank p-value of the
+per-draw differences (:func:`scipy.stats.wilcoxon`). One set of resamples
+serves every pair and ``p_best``, the share of resamples in which the
+named best has the lowest p95, so the numbers of one cell agree with each
+other. The resampling generator is seeded from the study's entropy and the
+cell's coordinates (:func:`cell_seed`): the same store gives the same
+verdict, in any process.
+
+Who is best
+-----------
+``best`` is the lowest p95 of its role. Another estimator is *separated*
+from it when the paired p95 difference's CI lies above 0 and the paired mean
+difference's CI does not lie below 0 (a significantly better mean would
+contradict naming the best). Every estimator not separated is listed in
+``tied_with``; a recommendation names one estimator only when that list is
+empty. A tie is *within the margin* m when every tied member's paired p95
+difference CI lies inside [-m, m]: the data then show they are equal to
+within m, and more draws would not change the advice (:func:`cell_state`).
+
+Friedman and the critical-difference diagram
+--------------------------------------------
+Across all estimators of a speed (both roles), the Friedman test
+(:func:`scipy.stats.friedmanchisquare`) on the per-draw ranks and the
+Nemenyi post-hoc p-values of scikit-posthocs
+(``posthoc_nemenyi_friedman``), drawn as its ``critical_difference_diagram``
+(:func:`friedman`). scikit-posthocs rather than autorank: autorank chooses
+its own test from normality checks (ANOVA/Tukey when the data look normal),
+while a fixed non-parametric Friedman-Nemenyi suits error distributions with
+long tails, and scikit-posthocs gives the p-value matrix and the diagram as
+separate pieces the report can label itself.
+"""
+
+from __future__ import annotations
+
+import zlib
+from itertools import combinations
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+#: Score column the verdict ranks by.
+METRIC = "nrmse_dyn"
+#: Quantile of the ranking statistic.
+QUANTILE = 0.95
+#: Confidence level of every interval.
+LEVEL = 0.95
+#: Bootstrap resamples per cell (the percentile CI's ends move by about 1 % of their
+#: width between seeds at this count).
+N_BOOT = 2000
+#: The ``statistic`` column's text.
+STATISTIC = "p95 nrmse_dyn"
+#: Columns of ``verdict.csv``, in order.
+VERDICT_COLUMNS = ["speed_kmh", "uncertainty_pct", "sensor_case", "role", "best", "statistic",
+                   "value", "ci_low", "ci_high", "tied_with", "p_best", "n_draws"]
+#: Columns of the pair table (``verdict_pairs.csv``): difference = b - a (positive: a better).
+PAIR_COLUMNS = ["speed_kmh", "uncertainty_pct", "sensor_case", "role", "a", "b", "n_draws",
+                "p95_a", "p95_b", "p95_diff", "p95_diff_low", "p95_diff_high", "mean_diff",
+                "mean_diff_low", "mean_diff_high", "wilcoxon_p"]
+#: Cell coordinates of both tables.
+CELL = ["speed_kmh", "uncertainty_pct", "sensor_case"]
+#: First element of a verdict's spawn key: keeps its stream apart from the draws' 3-element keys.
+_SEED_TAG = 0x5EED
+
+
+def order_statistic_ci(values, q: float = QUANTILE, level: float = LEVEL) -> tuple[float, float]:
+    """Distribution-free confidence interval of the q-quantile from order statistics.
+
+    The number K of draws below the true quantile is Binomial(n, q), so
+    ``P(x_(r) <= ξ_q < x_(s)) = P(r <= K < s)``; ``r`` and ``s`` are chosen
+    with at most (1 - level)/2 of that binomial in each tail (equal tails,
+    coverage >= level for any continuous distribution; Conover, *Practical
+    Nonparametric Statistics*, 3rd ed., §3.2).
+
+    Parameters
+    ----------
+    values : array_like
+        Samples (NaNs dropped).
+    q : float
+        Quantile in (0, 1).
+    level : float
+        Confidence level in (0, 1).
+
+    Returns
+    -------
+    (float, float)
+        Lower and upper end; an end is NaN when n is too small for an order
+        statistic to bound it (the upper end of a 95th percentile needs
+        n >= 72 at 95 %, equal tails).
+    """
+    x = np.sort(np.asarray(values, dtype=float))
+    x = x[np.isfinite(x)]
+    n = x.size
+    if n == 0:
+        return float("nan"), float("nan")
+    tail = (1.0 - level) / 2.0
+    k = np.arange(n + 1)
+    cdf = stats.binom.cdf(k, n, q)  # P(K <= k)
+    # lower rank r (1-based): the largest with P(K <= r - 1) <= tail
+    ok_lo = np.flatnonzero(cdf[:n] <= tail)
+    lo = x[ok_lo[-1]] if ok_lo.size else float("nan")  # rank r = index + 1 -> x[index]
+    # upper rank s: the smallest with P(K <= s - 1) >= 1 - tail
+    ok_hi = np.flatnonzero(cdf[:n] >= 1.0 - tail)
+    hi = x[ok_hi[0]] if ok_hi.size else float("nan")  # rank s = (s - 1) + 1
+    return float(lo), float(hi)
+
+
+def cell_seed(entropy: int, speed_kmh: float, uncertainty_pct: float, sensor_case: str,
+              online: bool) -> np.random.SeedSequence:
+    """The bootstrap's SeedSequence of one cell and role, keyed by the coordinates' values.
+
+    Parameters
+    ----------
+    entropy : int
+        The study's entropy (``meta["seed_entropy"]``).
+    speed_kmh, uncertainty_pct : float
+        The cell (m/h and 0.001 % as integers, as the draws are keyed).
+    sensor_case : str
+        Sensor case label (its CRC-32).
+    online : bool
+        The role.
+
+    Returns
+    -------
+    numpy.random.SeedSequence
+    """
+    key = (_SEED_TAG, int(round(speed_kmh * 1000)), int(round(uncertainty_pct * 1000)),
+           zlib.crc32(str(sensor_case).encode("utf-8")), int(bool(online)))
+    return np.random.SeedSequence(int(entropy), spawn_key=key)
+
+
+def paired_matrix(rows: pd.DataFrame, metric: str = METRIC) -> tuple[np.ndarray, list, np.ndarray]:
+    """The draw x estimator matrix of one group's random draws, complete draws only.
+
+    Parameters
+    ----------
+    rows : DataFrame
+        Score rows of one cell and role.
+    metric : str
+        Score column.
+
+    Returns
+    -------
+    values : ndarray, shape (n_draws, n_labels)
+    labels : list of str
+        Column order (sorted).
+    draws : ndarray of int
+        Row order.
+    """
+    rnd = rows[rows["draw"] >= 0]
+    wide = rnd.pivot_table(index="draw", columns="label", values=metric, aggfunc="first")
+    wide = wide.reindex(columns=sorted(wide.columns)).sort_index()
+    wide = wide[np.isfinite(wide.to_numpy(float)).all(axis=1)]
+    return wide.to_numpy(float), list(wide.columns), wide.index.to_numpy(int)
+
+
+def _resampled(x: np.ndarray, rng: np.random.Generator, n_boot: int):
+    """p95 and mean of every column in each of ``n_boot`` resamples of whole rows."""
+    n = x.shape[0]
+    p95 = np.empty((n_boot, x.shape[1]))
+    mean = np.empty_like(p95)
+    for start in range(0, n_boot, 250):  # bounded memory for long studies
+        idx = rng.integers(0, n, size=(min(250, n_boot - start), n))
+        xb = x[idx]
+        p95[start:start + idx.shape[0]] = np.percentile(xb, 100 * QUANTILE, axis=1)
+        mean[start:start + idx.shape[0]] = xb.mean(axis=1)
+    return p95, mean
+
+
+def _ci(samples: np.ndarray) -> tuple[float, float]:
+    tail = 100 * (1.0 - LEVEL) / 2.0
+    lo, hi = np.percentile(samples, [tail, 100 - tail])
+    return float(lo), float(hi)
+
+
+def _wilcoxon(d: np.ndarray) -> float:
+    if d.size == 0 or not np.any(d != 0):
+        return 1.0  # no difference on any draw
+    try:
+        return float(stats.wilcoxon(d).pvalue)
+    except ValueError:
+        return float("nan")
+
+
+def separated(pair: dict) -> bool:
+    """Whether ``b`` is separated from (worse than) ``a`` in a pair row.
+
+    Parameters
+    ----------
+    pair : dict
+        A row of the pair table (columns :data:`PAIR_COLUMNS`).
+
+    Returns
+    -------
+    bool
+        The p95 difference's CI lies above 0 and the mean difference's CI
+        does not lie below 0.
+    """
+    return bool(pair["p95_diff_low"] > 0 and not pair["mean_diff_high"] < 0)
+
+
+def compare(x: np.ndarray, labels: list, rng: np.random.Generator,
+            n_boot: int = N_BOOT) -> tuple[dict, list[dict]]:
+    """Verdict of one cell and role from its paired draw x estimator matrix.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n_draws, n_labels)
+        :func:`paired_matrix` values (at least one draw).
+    labels : list of str
+        Column labels.
+    rng : numpy.random.Generator
+        Resampling generator (:func:`cell_seed`).
+    n_boot : int
+        Bootstrap resamples.
+
+    Returns
+    -------
+    verdict : dict
+        ``best, statistic, value, ci_low, ci_high, tied_with, p_best, n_draws``.
+    pairs : list of dict
+        One per pair (a before b in label order) with the pair columns but
+        the cell keys.
+    """
+    n, k = x.shape
+    p95 = np.percentile(x, 100 * QUANTILE, axis=0)
+    best = int(np.argmin(p95))  # ties: the first label
+    boot_p95, boot_mean = _resampled(x, rng, n_boot) if n > 1 else (np.tile(p95, (1, 1)),
+                                                                    x.mean(0, keepdims=True))
+    pairs = []
+    for i, j in combinations(range(k), 2):
+        d95 = boot_p95[:, j] - boot_p95[:, i]
+        dmean = boot_mean[:, j] - boot_mean[:, i]
+        pairs.append({"a": labels[i], "b": labels[j], "n_draws": n, "p95_a": float(p95[i]),
+                      "p95_b": float(p95[j]), "p95_diff": float(p95[j] - p95[i]),
+                      **dict(zip(("p95_diff_low", "p95_diff_high"), _ci(d95), strict=True)),
+                      "mean_diff": float(np.mean(x[:, j] - x[:, i])),
+                      **dict(zip(("mean_diff_low", "mean_diff_high"), _ci(dmean), strict=True)),
+                      "wilcoxon_p": _wilcoxon(x[:, j] - x[:, i])})
+    tied = [labels[o] for o in np.argsort(p95, kind="stable") if o != best
+            and not separated(oriented(pairs, labels[best], labels[o]))]
+    lo, hi = order_statistic_ci(x[:, best])
+    winners = np.argmin(boot_p95, axis=1)
+    verdict = {"best": labels[best], "statistic": STATISTIC, "value": float(p95[best]),
+               "ci_low": lo, "ci_high": hi, "tied_with": ", ".join(tied),
+               "p_best": float(np.mean(winners == best)), "n_draws": n}
+    return verdict, pairs
+
+
+def oriented(pairs: list[dict], a: str, b: str) -> dict:
+    """The pair row of ``(a, b)``, flipped if stored as ``(b, a)``: differences are b - a.
+
+    Parameters
+    ----------
+    pairs : list of dict
+        Pair rows of one cell and role.
+    a, b : str
+        Labels.
+
+    Returns
+    -------
+    dict
+    """
+    for p in pairs:
+        if p["a"] == a and p["b"] == b:
+            return p
+        if p["a"] == b and p["b"] == a:
+            return {**p, "a": a, "b": b, "p95_a": p["p95_b"], "p95_b": p["p95_a"],
+                    "p95_diff": -p["p95_diff"], "p95_diff_low": -p["p95_diff_high"],
+                    "p95_diff_high": -p["p95_diff_low"], "mean_diff": -p["mean_diff"],
+                    "mean_diff_low": -p["mean_diff_high"], "mean_diff_high": -p["mean_diff_low"]}
+    raise KeyError((a, b))
+
+
+def verdicts(scores: pd.DataFrame, entropy: int,
+             n_boot: int = N_BOOT) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The verdict and pair tables of a study, per cell (speed, level, sensor case) and role.
+
+    Parameters
+    ----------
+    scores : DataFrame
+        ``store.scores()``.
+    entropy : int
+        The study's entropy (seeds the bootstrap, :func:`cell_seed`).
+    n_boot : int
+        Bootstrap resamples per cell and role.
+
+    Returns
+    -------
+    verdict : DataFrame
+        Columns :data:`VERDICT_COLUMNS`, one row per cell and role with at
+        least one complete random draw; sorted by the cell, online first.
+    pairs : DataFrame
+        Columns :data:`PAIR_COLUMNS`.
+    """
+    rows, pair_rows = [], []
+    for key, group in scores.groupby(CELL, sort=True):
+        cell = dict(zip(CELL, key, strict=True))
+        for online in (True, False):
+            sub = group[group["online"] == online]
+            x, labels, _ = paired_matrix(sub)
+            if x.shape[0] == 0 or not labels:
+                continue
+            rng = np.random.default_rng(cell_seed(entropy, cell["speed_kmh"],
+                                                  cell["uncertainty_pct"], cell["sensor_case"],
+                                                  online))
+            verdict, pairs = compare(x, labels, rng, n_boot)
+            role = {"role": "online" if online else "offline"}
+            rows.append(cell | role | verdict)
+            pair_rows += [cell | role | p for p in pairs]
+    return (pd.DataFrame(rows, columns=VERDICT_COLUMNS),
+            pd.DataFrame(pair_rows, columns=PAIR_COLUMNS))
+
+
+def tied_labels(row) -> list[str]:
+    """The ``tied_with`` labels of a verdict row as a list."""
+    text = row["tied_with"] if isinstance(row["tied_with"], str) else ""
+    return [t.strip() for t in text.split(",") if t.strip()]
+
+
+def cell_state(verdict_row, pairs: pd.DataFrame, margin: float) -> str:
+    """Whether one recommendation is decided: ``settled``, ``tied within margin`` or ``open``.
+
+    Parameters
+    ----------
+    verdict_row : Mapping
+        A row of the verdict table.
+    pairs : DataFrame
+        The pair table (any cells; this row's are picked).
+    margin : float
+        Equivalence margin in the metric's units (dynamic NRMSE).
+
+    Returns
+    -------
+    str
+    """
+    tied = tied_labels(verdict_row)
+    if not tied:
+        return "settled"
+    mine = pairs[(pairs[CELL + ["role"]] == pd.Series(
+        {c: verdict_row[c] for c in CELL + ["role"]})).all(axis=1)].to_dict("records")
+    for label in tied:
+        p = oriented(mine, verdict_row["best"], label)
+        if not (-margin <= p["p95_diff_low"] and p["p95_diff_high"] <= margin):
+            return "open"
+    return f"tied within margin {margin:g}"
+
+
+def sentence(row, pairs: pd.DataFrame | None = None) -> str:
+    """The recommendation of one verdict row in words: one name, or the tied group.
+
+    Parameters
+    ----------
+    row : Mapping
+        A verdict row.
+    pairs : DataFrame, optional
+        The pair table, to quote each tied member's paired p95 difference.
+
+    Returns
+    -------
+    str
+    """
+    def ci(lo, hi):
+        return f"{lo:.3f}–{'∞' if not np.isfinite(hi) else f'{hi:.3f}'}" if np.isfinite(lo) \
+            else "not bounded with these draws"
+
+    tied = tied_labels(row)
+    stat = (f"p95 {row['value']:.3f} (95 % CI {ci(row['ci_low'], row['ci_high'])}, "
+            f"{int(row['n_draws'])} draws)")
+    if not tied:
+        return f"{row['best']}: {stat}, separated from every other {row['role']} estimator"
+    diffs = ""
+    if pairs is not None and len(pairs):
+        mine = pairs[(pairs[CELL + ["role"]] == pd.Series(
+            {c: row[c] for c in CELL + ["role"]})).all(axis=1)].to_dict("records")
+        parts = []
+        for label in tied:
+            p = oriented(mine, row["best"], label)
+            parts.append(f"{label} {p['p95_diff']:+.3f} [{p['p95_diff_low']:+.3f}, "
+                         f"{p['p95_diff_high']:+.3f}]")
+        diffs = "; paired p95 difference to " + row["best"] + ": " + ", ".join(parts)
+    return f"tied: {', '.join([row['best']] + tied)} — {row['best']} {stat}{diffs}"
+
+
+def friedman(rows: pd.DataFrame, metric: str = METRIC) -> dict | None:
+    """Friedman test and Nemenyi post-hoc over every estimator of one slice (e.g. one speed).
+
+    Parameters
+    ----------
+    rows : DataFrame
+        Score rows of one cell (both roles).
+    metric : str
+        Score column (lower is better).
+
+    Returns
+    -------
+    dict or None
+        ``statistic, pvalue, n_draws, mean_ranks`` (Series, label -> mean
+        rank, 1 = best) and ``nemenyi`` (DataFrame of p-values, labels x
+        labels); None with fewer than 3 estimators or 2 complete draws.
+    """
+    import scikit_posthocs as sp
+
+    x, labels, _ = paired_matrix(rows, metric)
+    if len(labels) < 3 or x.shape[0] < 2:
+        return None
+    res = stats.friedmanchisquare(*x.T)
+    ranks = pd.Series(stats.rankdata(x, axis=1).mean(axis=0), index=labels)
+    nemenyi = sp.posthoc_nemenyi_friedman(x)
+    nemenyi.index, nemenyi.columns = labels, labels
+    return {"statistic": float(res.statistic), "pvalue": float(res.pvalue),
+            "n_draws": int(x.shape[0]), "mean_ranks": ranks, "nemenyi": nemenyi}
