@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from studies import report
+from studies import report, verdict
 from studies.report import findings, tables
 from studies.report.spectra import transfer_magnitude
 
@@ -162,28 +162,35 @@ def test_summary_one_row_per_case_and_signal():
 
 # ---- recommendation --------------------------------------------------------------------
 
+def recommend(scores, lead_s=None, entropy=1234):
+    v, pairs = verdict.verdicts(scores, entropy)
+    return findings.recommend(scores, v, pairs, lead_s, entropy)
+
+
 def test_recommendation_picks_the_known_best():
     base = {"akf": 0.15, "uio": 0.05, "akf-rts": 0.30, "gplfm": 0.08}
-    recs = findings.recommend(robustness_scores(base=base))
+    recs = recommend(robustness_scores(base=base))
     assert [r["speed_kmh"] for r in recs] == [250.0, 300.0]
     for r in recs:
-        assert r["online"]["label"] == "uio" and r["offline"]["label"] == "gplfm"
-        assert r["online"]["p95"] < 0.05 + 0.10 + 0.006  # base + the floor at 10 % + noise
-        assert "estimators differ" in r["limit"]
+        assert r["online"]["best"] == "uio" and r["online"]["settled"]
+        assert r["offline"]["best"] == "gplfm" and r["offline"]["settled"]
+        assert r["online"]["text"].startswith("uio: p95 0.1")  # base + |δm/m| up to 0.10
+        assert "separated from every other online estimator" in r["online"]["text"]
 
 
-def test_all_alike_sentence_names_the_model_error():
-    base = dict.fromkeys(LABELS, 0.01)
-    recs = findings.recommend(robustness_scores(base=base))
+def test_equal_estimators_are_reported_tied_not_alike():
+    recs = recommend(robustness_scores(base=dict.fromkeys(LABELS, 0.01)))
     for r in recs:
-        assert "All 4 estimators score alike" in r["limit"]
-        assert "model error dominates: the head-mass floor 0.0" in r["limit"]
+        for role in ("online", "offline"):
+            assert not r[role]["settled"] and r[role]["text"].startswith("tied: ")
+            assert "paired p95 difference to" in r[role]["text"]
+        assert "alike" not in r["limit"] and "differ" not in r["limit"]
 
 
 def test_limit_without_model_error_names_the_band():
     scores = robustness_scores(base=dict.fromkeys(LABELS, 0.3), levels=(0.0, 1.0))
     scores["band_10_20_nrmse"] = 0.9
-    recs = findings.recommend(scores)
+    recs = recommend(scores)
     assert all("with the exact model" in r["limit"] and "10-20 Hz" in r["limit"]
                and "the sensor is the likely limit" in r["limit"] for r in recs)
 
@@ -197,7 +204,7 @@ def test_error_below_every_band_is_the_start_or_drift(conv, cause):
     for band in findings._BANDS:
         scores[band] = 0.05  # the bands hold at most (0.05 / 0.3)² ≈ 3 % of the error energy
     scores["convergence_s"] = conv
-    for r in findings.recommend(scores, lead_s=2.0):
+    for r in recommend(scores, lead_s=2.0):
         assert "akf: not the model (0." in r["limit"] and cause in r["limit"]
         assert "≥ 9" in r["limit"] and "below 0.5 Hz" in r["limit"]
 
@@ -206,8 +213,8 @@ def test_limit_names_the_sensor_when_the_cases_move_the_error():
     cases = [("default", True), ("noise=0.5", True)]
     scores = robustness_scores(base=dict.fromkeys(LABELS, 0.1), levels=(0.0,), cases=cases)
     scores.loc[scores["sensor_case"] == "noise=0.5", "nrmse_dyn"] *= 3
-    for r in findings.recommend(scores):
-        assert "score alike" in r["limit"] and "the sensor dominates" in r["limit"]
+    for r in recommend(scores):
+        assert "the sensor dominates" in r["limit"]
         assert "its p95 runs from 0.1" in r["limit"] and "(default) to" in r["limit"]
         assert "(noise=0.5)" in r["limit"]
 
@@ -288,13 +295,14 @@ def _check_pngs(html):
     return uris
 
 
-def test_export_writes_three_files_deterministically(tmp_path):
+def test_export_writes_every_file_deterministically(tmp_path):
     store = fake_store()
     a = report.export(tmp_path / "a", store)
     shuffled = FakeStore(meta(), store.scores().sample(frac=1.0, random_state=1),
                          series=series()[::-1])
     b = report.export(tmp_path / "b", shuffled)
-    assert set(a) == {"scores.csv", "summary.csv", "index.html"}
+    assert set(a) == {"scores.csv", "summary.csv", "verdict.csv", "verdict_pairs.csv",
+                      "summary.md", "index.html"}
     for key in a:
         assert a[key].read_bytes() == b[key].read_bytes(), key
     scores = pd.read_csv(a["scores.csv"])
@@ -306,12 +314,13 @@ def test_export_writes_three_files_deterministically(tmp_path):
 def test_page_sections_in_order_and_self_contained(tmp_path):
     html = report.export(tmp_path, fake_store())["index.html"].read_text("utf-8")
     ids = re.findall(r'<section id="([^"]+)"', html)
-    assert ids == ["recommendation", "ranking", "speed", "uncertainty", "head-mass", "series",
-                   "statistics", "transfer", "failures", "provenance"]
+    assert ids == ["recommendation", "ranking", "paired", "model-error", "speed", "uncertainty",
+                   "head-mass", "series", "statistics", "transfer", "failures", "provenance"]
     assert "<script" not in html.lower() and "<link" not in html.lower()
     assert not re.search(r'(src|href)="(?!data:|#)', html)
     assert "http://" not in html and "https://" not in html
-    assert len(_check_pngs(html)) == 6  # speed, uncertainty, head mass, 2 records, transfer
+    # critical difference, speed, uncertainty, head mass, 2 records, transfer
+    assert len(_check_pngs(html)) == 7
     assert "seed_entropy</dt><dd>1234" in html and "study robustness --quick" in html
     assert "Δf = 1.00 Hz (3 segments of 1.00 s)" in html
     assert "<p>None.</p>" in html  # no failed tasks
@@ -353,7 +362,8 @@ def test_sensors_study_shows_the_sensor_section_second(tmp_path):
     assert ids[:3] == ["recommendation", "sensors", "ranking"]
     assert "For a p95 dynamic NRMSE of 0.05 or less at every speed" in html
     assert "estimators told the sensor" in html
-    assert len(_check_pngs(html)) == 6  # sensor cases, speed, head mass, 2 records, transfer
+    # sensor cases, critical difference, speed, head mass, 2 records, transfer
+    assert len(_check_pngs(html)) == 7
     rows = re.findall(r'<th id="T_sensorcases_level0_row\d+"[^>]*>([^<]*)</th>', html)
     assert rows == ["aa=off", "declared≠real", "default", "rate=2000Hz"]
     assert "background-color: #000000" not in html  # no not-told declared≠real: blank cell

@@ -1,4 +1,4 @@
-"""Study reports: ``scores.csv``, ``summary.csv`` and a self-contained ``index.html``.
+"""Study reports: ``scores.csv``, ``summary.csv``, ``verdict.csv``, ``summary.md``, ``index.html``.
 
 :func:`export` is the one entry point: the studies engine calls it at the
 end of a study (and after a resume) with the study's results store. The
@@ -9,6 +9,8 @@ Modules
 -------
 ``tables``    summary over draws, headline slice, ranking (pure pandas)
 ``findings``  the recommendation and the sensors study's sentences
+``twins``     the oracle twin's model-error share and the σ-error slope
+``markdown``  ``summary.md``, the study's conclusions from ``verdict.csv``
 ``spectra``   Welch H1 estimate of |P̂/P|
 ``figures``   the figures, as base64 PNG data URIs
 ``page``      the Jinja2 page (templates in ``studies/templates/``)
@@ -20,7 +22,8 @@ from pathlib import Path
 
 from plant._io import atomic_write
 
-from .page import render
+from .markdown import summary_md
+from .page import judge, render
 from .tables import sorted_scores, summary
 
 __all__ = ["export", "render", "summary"]
@@ -53,13 +56,21 @@ def export(out_dir, store) -> dict[str, Path]:
     Returns
     -------
     dict of str to Path
-        File name -> path: ``scores.csv``, ``summary.csv``, ``index.html``.
+        File name -> path: ``scores.csv``, ``summary.csv``, ``verdict.csv``
+        (:data:`studies.verdict.VERDICT_COLUMNS`), ``verdict_pairs.csv``
+        (:data:`studies.verdict.PAIR_COLUMNS`), ``summary.md`` and ``index.html``.
     """
     out = Path(out_dir)
     scores = sorted_scores(store.scores())
-    html = render(store).encode("utf-8")
+    judged = judge(store)
+    html = render(store, judged).encode("utf-8")
+    stops = store.stops() if hasattr(store, "stops") else None
     return {
         "scores.csv": _write(out / "scores.csv", _csv(scores)),
         "summary.csv": _write(out / "summary.csv", _csv(summary(scores))),
+        "verdict.csv": _write(out / "verdict.csv", _csv(judged[0])),
+        "verdict_pairs.csv": _write(out / "verdict_pairs.csv", _csv(judged[1])),
+        "summary.md": _write(out / "summary.md",
+                             summary_md(store.meta(), scores, *judged, stops).encode("utf-8")),
         "index.html": _write(out / "index.html", html),
     }

@@ -134,7 +134,11 @@ def error_vs_uncertainty(rows: pd.DataFrame) -> str | None:
 
 @_plain_text
 def error_vs_head_mass(rows: pd.DataFrame) -> str | None:
-    """Dynamic NRMSE against the draw's head-mass error, with the floor |δm/m|.
+    """Dynamic NRMSE against the draw's head-mass error, with |δm/m| as a reference line.
+
+    The line is a scale, not a bound: an estimate can lie below it (the
+    head mass matters less below the head-suspension resonance, and other
+    parameters count too).
 
     Parameters
     ----------
@@ -158,7 +162,7 @@ def error_vs_head_mass(rows: pd.DataFrame) -> str | None:
     for ax, label in zip(axes.flat, labels, strict=False):
         sub = rnd[rnd["label"] == label]
         ax.scatter(sub["head_mass_err_pct"], sub[HEADLINE], s=6, alpha=0.5, color="tab:blue")
-        ax.plot(x, np.abs(x) / 100.0, color="black", lw=1, label="floor |δm/m|")
+        ax.plot(x, np.abs(x) / 100.0, color="black", lw=1, label="reference |δm/m| (no bound)")
         ax.set_title(label, fontsize="small")
     for ax in axes.flat[len(labels):]:
         ax.set_visible(False)
@@ -258,6 +262,42 @@ def _log_axes(ax) -> None:
 
 
 @_plain_text
+def critical_difference(rows: pd.DataFrame) -> str | None:
+    """Critical-difference diagram of the per-draw ranks, one panel per speed.
+
+    Friedman test over every estimator of the slice (both roles) and the
+    Nemenyi post-hoc p-values at α = 0.05 (:func:`studies.verdict.friedman`),
+    drawn by scikit-posthocs' ``critical_difference_diagram``: estimators
+    joined by a bar are not significantly different.
+
+    Parameters
+    ----------
+    rows : DataFrame
+        Score rows of one level and sensor case (every speed).
+
+    Returns
+    -------
+    str or None
+        PNG data URI, or None when no speed has 3 estimators and 2 complete draws.
+    """
+    import scikit_posthocs as sp
+
+    from studies.verdict import friedman
+
+    tests = {speed: friedman(group) for speed, group in rows.groupby("speed_kmh", sort=True)}
+    tests = {s: t for s, t in tests.items() if t is not None}
+    if not tests:
+        return None
+    fig, axes = _figure(7.5, 1.5 * len(tests) + 0.3, len(tests), 1)
+    for ax, (speed, res) in zip(axes[:, 0], tests.items(), strict=True):
+        sp.critical_difference_diagram(res["mean_ranks"], res["nemenyi"], ax=ax,
+                                       label_props={"fontsize": "x-small"})
+        ax.set_title(f"{speed:g} km/h: Friedman p = {res['pvalue']:.2g} over "
+                     f"{res['n_draws']} draws (mean rank, 1 = best)", fontsize="small")
+    return data_uri(fig)
+
+
+@_plain_text
 def sensor_cases(table: pd.DataFrame, order: list) -> str | None:
     """Worst-over-speeds p95 dynamic NRMSE per sensor case and estimator, told and not told.
 
@@ -292,4 +332,5 @@ def sensor_cases(table: pd.DataFrame, order: list) -> str | None:
 
 
 __all__ = ["DPI", "data_uri", "error_vs_speed", "error_vs_uncertainty", "error_vs_head_mass",
+           "critical_difference",
            "time_series", "transfer", "sensor_cases"]

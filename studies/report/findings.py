@@ -1,25 +1,29 @@
 """The report's sentences, read from the scores: recommendation and sensor requirements.
 
-:func:`recommend` picks, per speed, the best online and the best offline
-estimator (lowest 95th percentile of the dynamic NRMSE over draws at the
-headline slice, :func:`studies.report.tables.headline_case`) and says in
-one sentence what limits them, from evidence in the scores:
+:func:`recommend` turns the verdict table (:mod:`studies.verdict`) of the
+headline slice (:func:`studies.report.tables.headline_case`) into one row per
+speed: the online and the offline recommendation, each either one estimator
+separated from every other of its role or the tied group with its intervals,
+and one sentence on what limits the named (or first-tied) estimators, from
+evidence measured in the scores:
 
-* **the head-mass floor** — above the head-suspension resonance the contact
-  force is about ``F0 - m_head·a_head``, so a head-mass error δm/m makes a
-  relative error of about |δm/m| on the dynamic force that no estimator can
-  beat; the floor is the 95th percentile of |δm/m| over the draws
-  (``head_mass_err_pct``);
-* **the exact-model scores** (uncertainty 0): if they are far below, model
-  error accounts for the rest; if not, the measurement chain or the start;
+* **the oracle twin** (``nrmse_dyn_twin``: the same estimator re-designed on
+  the drawn true pantograph): the paired mean of nominal minus twin is what
+  the model error costs, the twin's own score what the method costs;
+* **the exact-model scores** (uncertainty 0), where the twin is not measured:
+  if they are far below, model error accounts for the rest; if not, the
+  measurement chain or the start;
 * **the sensor cases** (sensors study): if the same estimator's error moves
   with the sensor, the sensor dominates;
 * **where the error sits**: the per-band NRMSEs bound how much of the error
   can lie in 0.5-20 Hz; the rest is below 0.5 Hz (drift, or the start when
   the convergence time after switch-on exceeds the lead before the window);
-  a worst band of 10-20 Hz points at the sensor;
-* **the spread across estimators**: when they all score alike, the limit is
-  common to all and the sentence says so.
+  a worst band of 10-20 Hz points at the sensor.
+
+No sentence states a bound: the head-mass error |δm/m| is only drawn as a
+reference line (its relation to the error is measured, not assumed: the
+slope of the σ error against it, :mod:`studies.report.twins`). No sentence
+says estimators "score alike" or "differ": that is the verdict's business.
 
 :func:`sensor_requirements` answers the sensors study's question: the
 cheapest sensor case with which the best online and offline estimator stays
@@ -31,12 +35,11 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .tables import HEADLINE, headline_case, per_label, random_draws, select, worst95
+from studies.verdict import sentence, tied_labels
 
-#: Estimators "score alike" when their p95 errors span less than this fraction of the best.
-ALIKE_RTOL = 0.2
-#: The head-mass floor limits an estimator whose p95 error is within this factor of it.
-FLOOR_FACTOR = 1.5
+from .tables import HEADLINE, headline_case, per_label, random_draws, select, worst95
+from .twins import model_error_share
+
 #: Model error dominates when the exact-model p95 is below this fraction of the headline p95.
 MODEL_SHARE = 0.5
 #: The sensor dominates when the sensor cases move the best p95 by at least this factor.
@@ -69,19 +72,6 @@ def hardware(case: str) -> str:
     str
     """
     return case.removesuffix(NOT_TOLD)
-
-
-def _pick(ranks: pd.DataFrame, online: bool) -> dict | None:
-    sub = ranks[(ranks["online"] == online) & ranks["p95"].notna()]
-    if sub.empty:
-        return None
-    best = sub.iloc[0]
-    return {"label": best["label"], "p95": float(best["p95"]), "median": float(best["median"])}
-
-
-def _floor95(rows: pd.DataFrame) -> float:
-    per_draw = random_draws(rows).drop_duplicates("draw")
-    return worst95(np.abs(per_draw["head_mass_err_pct"].to_numpy(float)) / 100.0, "up")
 
 
 def _worst_band(rows: pd.DataFrame) -> tuple[str, float] | None:
@@ -170,68 +160,70 @@ def _other_cause(best_rows, e0, sensor=None, lead_s=None) -> str:
             f"(band NRMSE {value:.3f})")
 
 
-def _cause(scores, rows, case, speed, pick, lead_s) -> str:
+def _cause(scores, rows, case, speed, label, e95, entropy, lead_s) -> str:
     """The dominant limit of one estimator at one speed, with its numbers."""
-    best_rows = rows[(rows["speed_kmh"] == speed) & (rows["label"] == pick["label"])]
-    e95, floor = pick["p95"], _floor95(best_rows)
-    e0 = _exact_model_p95(scores, case, speed, pick["label"])
-    if floor > 0 and e95 <= FLOOR_FACTOR * floor:
-        return (f"model error dominates: the head-mass floor {floor:.3f} is {floor / e95:.0%} "
-                f"of its p95")
+    best_rows = rows[(rows["speed_kmh"] == speed) & (rows["label"] == label)]
+    share = model_error_share(best_rows, entropy)
+    if share is not None:
+        text = (f"the model error costs {share['cost']:.3f} of its mean dynamic NRMSE "
+                f"{share['nominal']:.3f} (nominal − oracle twin, 95 % CI "
+                f"{share['cost_low']:.3f}–{share['cost_high']:.3f}); the method itself "
+                f"{share['twin']:.3f}")
+        if share["cost_low"] > share["twin"]:
+            return "model error dominates: " + text
+        if share["cost_high"] < share["twin"]:
+            return "the method dominates: " + text
+        return "neither dominates clearly: " + text
+    e0 = _exact_model_p95(scores, case, speed, label)
     if e0 is not None and e0 <= MODEL_SHARE * e95:
         return (f"model error dominates: {e0:.3f} with the exact model, {e95:.3f} at "
-                f"{case['uncertainty_pct']:g} % (head-mass floor {floor:.3f})")
-    return _other_cause(best_rows, e0, _sensor_spread(scores, case, best_rows, pick["label"]),
-                        lead_s)
+                f"{case['uncertainty_pct']:g} % (p95; the oracle twin was not measured)")
+    return _other_cause(best_rows, e0, _sensor_spread(scores, case, best_rows, label),
+                         lead_s)
 
 
-def _limit_sentence(scores, rows, case, speed, ranks, lead_s) -> str:
-    p95 = ranks["p95"].dropna()
-    lo, hi = float(p95.min()), float(p95.max())
-    picks = [p for p in (_pick(ranks, True), _pick(ranks, False)) if p is not None]
-    picks.sort(key=lambda p: p["p95"])
-    if len(p95) > 1 and hi - lo <= ALIKE_RTOL * lo:
-        best = picks[0]
-        return (f"All {len(p95)} estimators score alike here (p95 {lo:.3f}-{hi:.3f}): the "
-                f"limit is common to all. {best['label']}: "
-                f"{_cause(scores, rows, case, speed, best, lead_s)}.")
-    causes = " ".join(f"{p['label']}: {_cause(scores, rows, case, speed, p, lead_s)}."
-                      for p in picks)
-    if len(p95) > 1:
-        return f"The estimators differ (p95 {lo:.3f}-{hi:.3f}). {causes}"
-    return causes
-
-
-def recommend(scores: pd.DataFrame, lead_s: float | None = None) -> list[dict]:
-    """Per speed, the best online and offline estimator and what limits them.
+def recommend(scores: pd.DataFrame, verdict: pd.DataFrame, pairs: pd.DataFrame | None = None,
+              lead_s: float | None = None, entropy: int = 0) -> list[dict]:
+    """Per speed of the headline slice, the online and offline verdicts and what limits them.
 
     Parameters
     ----------
     scores : DataFrame
         ``store.scores()``.
+    verdict : DataFrame
+        :func:`studies.verdict.verdicts` table of the same scores.
+    pairs : DataFrame, optional
+        Its pair table (quoted in tied recommendations).
     lead_s : float, optional
         Seconds between switch-on and the report window (mid-run start), to
         tell a slow start from a slow drift.
+    entropy : int
+        The study's entropy (seeds the model-error CI).
 
     Returns
     -------
     list of dict
         One per speed (ascending): ``speed_kmh``, ``online`` and ``offline``
-        (each ``{label, p95, median}`` or None when the study has no such
-        estimator) and ``limit`` (plain text: the spread across estimators,
-        then what limits the best online and offline estimator).
+        (each ``{best, tied, text, settled}`` or None when the study has no
+        such estimator) and ``limit`` (plain text: what limits the best
+        online and offline estimator, or the first of a tied group).
     """
     case = headline_case(scores)
     rows = select(scores, **case)
-    ranks = per_label(rows)
+    at_case = verdict[(verdict["uncertainty_pct"] == case["uncertainty_pct"])
+                      & (verdict["sensor_case"] == case["sensor_case"])]
     out = []
-    for speed, at in ranks.groupby("speed_kmh", sort=True):
-        at = at[at["p95"].notna()]
-        if at.empty:
-            continue
-        out.append({"speed_kmh": float(speed), "online": _pick(at, True),
-                    "offline": _pick(at, False),
-                    "limit": _limit_sentence(scores, rows, case, speed, at, lead_s)})
+    for speed, at in at_case.groupby("speed_kmh", sort=True):
+        picks = {}
+        for _, row in at.iterrows():
+            tied = tied_labels(row)
+            picks[row["role"]] = {"best": row["best"], "tied": tied, "settled": not tied,
+                                  "value": float(row["value"]), "text": sentence(row, pairs)}
+        causes = [f"{p['best']}: "
+                  f"{_cause(scores, rows, case, speed, p['best'], p['value'], entropy, lead_s)}."
+                  for p in sorted(picks.values(), key=lambda p: p["value"])]
+        out.append({"speed_kmh": float(speed), "online": picks.get("online"),
+                    "offline": picks.get("offline"), "limit": " ".join(causes)})
     return out
 
 

@@ -23,7 +23,9 @@ from markupsafe import Markup
 from matplotlib import colormaps
 from matplotlib.colors import to_hex
 
-from . import figures, findings, tables
+from studies import verdict as _verdict
+
+from . import figures, findings, tables, twins
 
 TEMPLATES = Path(__file__).resolve().parents[1] / "templates"
 #: Meta fields listed under "What produced this report", in order.
@@ -200,8 +202,61 @@ def _lead_s(meta: dict) -> float | None:
     return float(lead) if config.get("start") == "mid-run" and lead is not None else None
 
 
-def _scored(scores, summ, series, meta) -> dict:
+def _cell_rows(frame: pd.DataFrame, case: dict) -> pd.DataFrame:
+    return frame[(frame["uncertainty_pct"] == case["uncertainty_pct"])
+                 & (frame["sensor_case"] == case["sensor_case"])]
+
+
+def pair_table(pairs: pd.DataFrame, case: dict) -> pd.DataFrame:
+    """The paired comparisons of the headline slice, for the page.
+
+    Parameters
+    ----------
+    pairs : DataFrame
+        :func:`studies.verdict.verdicts` pair table.
+    case : dict
+        :func:`studies.report.tables.headline_case` output.
+
+    Returns
+    -------
+    DataFrame
+        Index (speed km/h, role, a, b); differences are b − a with their 95 % CIs.
+    """
+    at = _cell_rows(pairs, case)
+    out = pd.DataFrame({
+        "draws": at["n_draws"].to_numpy(int),
+        "p95 b − a": at["p95_diff"].to_numpy(float),
+        "p95 95 % CI": [f"{lo:+.3f} to {hi:+.3f}"
+                        for lo, hi in zip(at["p95_diff_low"], at["p95_diff_high"], strict=True)],
+        "mean b − a": at["mean_diff"].to_numpy(float),
+        "mean 95 % CI": [f"{lo:+.3f} to {hi:+.3f}"
+                         for lo, hi in zip(at["mean_diff_low"], at["mean_diff_high"],
+                                           strict=True)],
+        "Wilcoxon p": at["wilcoxon_p"].to_numpy(float)})
+    out.index = pd.MultiIndex.from_frame(at[["speed_kmh", "role", "a", "b"]],
+                                         names=["speed km/h", "role", "a", "b"])
+    return out
+
+
+def _draws_text(stops: pd.DataFrame, verdict: pd.DataFrame, case: dict) -> dict:
+    """How many draws each cell got and why it stopped (``--until-settled``), or the fixed N."""
+    at = _cell_rows(verdict, case)
+    if stops is None or not len(stops):
+        counts = sorted({int(n) for n in at["n_draws"]})
+        return {"table": None, "text": "a fixed number of random draws per cell (--runs): "
+                + ", ".join(str(n) for n in counts) + " complete draws per cell and role"}
+    frame = stops.sort_values(["speed_kmh", "uncertainty_pct"]).set_index(
+        ["speed_kmh", "uncertainty_pct"])[["n_draws", "reason"]]
+    frame.index.names = ["speed km/h", "uncertainty %"]
+    return {"table": html_table(frame, "stops", index_names=True),
+            "text": "drawn in batches until every recommendation was settled or tied within "
+            "the margin, or --runs was reached (--until-settled)"}
+
+
+def _scored(scores, summ, series, meta, judged, stops=None) -> dict:
     case = tables.headline_case(scores)
+    verdict, pairs = judged
+    entropy = int(meta.get("seed_entropy") or 0)
     rows = tables.select(scores, **case)
     every_level = tables.select(scores, None, case["sensor_case"], case["sensor_told"])
     pivot = tables.headline_pivot(rows)
@@ -211,7 +266,13 @@ def _scored(scores, summ, series, meta) -> dict:
     return {
         "unranked": [e["label"] for e in meta.get("estimators", []) if e["label"] not in ranked],
         "case_text": _case_text(case, rows),
-        "recommendations": findings.recommend(scores, _lead_s(meta)),
+        "recommendations": findings.recommend(scores, verdict, pairs, _lead_s(meta), entropy),
+        "draws": _draws_text(stops, verdict, case),
+        "pairs": html_table(pair_table(pairs, case), "pairs") if len(_cell_rows(pairs, case))
+        else None,
+        "fig_cd": figures.critical_difference(rows),
+        "twins_measured": twins.measured(rows),
+        "twins": html_table(twins.table(rows, entropy), "twins"),
         "pivot": html_table(pivot, "headline", gradient=list(pivot.columns)),
         "ranking": html_table(tables.ranking(rows), "ranking"),
         "fig_speed": figures.error_vs_speed(rows),
@@ -223,13 +284,32 @@ def _scored(scores, summ, series, meta) -> dict:
     }
 
 
-def context(store) -> dict:
+def judge(store) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The verdict and pair tables of a store (:func:`studies.verdict.verdicts`).
+
+    Parameters
+    ----------
+    store : studies.store.Store
+        Anything with ``meta()`` and ``scores()``.
+
+    Returns
+    -------
+    (DataFrame, DataFrame)
+    """
+    return _verdict.verdicts(tables.sorted_scores(store.scores()),
+                             int(store.meta().get("seed_entropy") or 0))
+
+
+def context(store, judged=None) -> dict:
     """Everything the template shows, from the store's read methods.
 
     Parameters
     ----------
     store : studies.store.Store
-        Anything with ``meta()``, ``scores()``, ``failures()`` and ``series()``.
+        Anything with ``meta()``, ``scores()``, ``failures()`` and ``series()``
+        (``stops()`` is read when present).
+    judged : (DataFrame, DataFrame), optional
+        :func:`judge` of the store, if already computed.
 
     Returns
     -------
@@ -250,7 +330,8 @@ def context(store) -> dict:
                         if len(failures) else None),
            "n_failures": len(failures), "scored": None}
     if len(scores):
-        ctx["scored"] = _scored(scores, summ, series, meta)
+        stops = store.stops() if hasattr(store, "stops") else None
+        ctx["scored"] = _scored(scores, summ, series, meta, judged or judge(store), stops)
     return ctx
 
 
@@ -265,16 +346,18 @@ def environment() -> jinja2.Environment:
                               undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
 
 
-def render(store) -> str:
+def render(store, judged=None) -> str:
     """The report page of ``store`` as one HTML string.
 
     Parameters
     ----------
     store : studies.store.Store
         Anything with ``meta()``, ``scores()``, ``failures()`` and ``series()``.
+    judged : (DataFrame, DataFrame), optional
+        :func:`judge` of the store, if already computed.
 
     Returns
     -------
     str
     """
-    return environment().get_template("report.html.j2").render(**context(store))
+    return environment().get_template("report.html.j2").render(**context(store, judged))
