@@ -113,7 +113,8 @@ def _cmd_study(args) -> int:
         backend = runner.Backend("local", workers=args.workers, dashboard=args.dashboard)
     out = Path(args.out) if args.out else Path("reports") / cfg.study
     res = runner.run_study(cfg, out, backend, argv=list(sys.argv[1:] if args.argv is None
-                                                        else args.argv), quiet=args.quiet)
+                                                        else args.argv), quiet=args.quiet,
+                           until_settled=args.until_settled)
     print(f"{cfg.study}: ran {res['ran']} tasks ({res['skipped']} already stored), "
           f"{res['failed']} failed estimator rows, {res['wall_s']:.1f} s")
     for path in [res["store"], *res["files"].values()]:
@@ -184,9 +185,32 @@ def _add_study(sub) -> None:
                        "(connect timeout 5 s)")
     st.add_argument("--dashboard", action="store_true",
                     help="serve the Dask dashboard of the embedded cluster (port 8787)")
+    st.add_argument("--until-settled", nargs="?", const=SETTLE_MARGIN, type=_margin,
+                    metavar="MARGIN",
+                    help="draw in rounds per cell until every recommendation is settled "
+                    "or tied within MARGIN (p95 dynamic NRMSE, default "
+                    f"{SETTLE_MARGIN:g}), or --runs is reached")
     st.add_argument("--out", metavar="DIR", help="output folder (default reports/NAME)")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     st.set_defaults(func=_cmd_study, argv=None)
+
+
+#: Default equivalence margin of ``--until-settled``: two estimators whose p95 dynamic
+#: NRMSE provably differ by less than 1 % of the dynamic force's σ are equal for any
+#: practical purpose (good estimators differ by 0.01-0.02 in the shipped studies).
+SETTLE_MARGIN = 0.01
+
+
+def _margin(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--until-settled margin must be a number, "
+                                         f"got {text!r}") from None
+    if not value > 0 or value != value or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"--until-settled margin must be > 0 and finite, "
+                                         f"got {text!r}")
+    return value
 
 
 def _speed(text: str) -> float:

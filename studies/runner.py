@@ -400,7 +400,8 @@ def _light(record):
                    dropper_slack=np.zeros((n, 0), dtype=bool))
 
 
-def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False) -> dict:
+def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False,
+              until_settled: float | None = None) -> dict:
     """Run (or resume) a study into ``out_dir`` and export its report.
 
     Parameters
@@ -415,6 +416,11 @@ def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False) -
         The command line (recorded).
     quiet : bool
         No progress bar.
+    until_settled : float, optional
+        Equivalence margin (dynamic NRMSE): draw in rounds of
+        :data:`SETTLE_ROUND_DRAWS` random draws per (speed, level) cell until
+        every recommendation of the cell is settled or tied within this
+        margin, or ``cfg.runs`` is reached (:func:`_run_until_settled`).
 
     Returns
     -------
@@ -437,11 +443,17 @@ def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False) -
         ex.check_shippable(_runtime_classes(cfg, classes))
         if not store.exists():
             store.create(initial_meta(cfg, classes, argv, entropy))
+        else:
+            store.upgrade()
         specs = plan(cfg)
         done = store.done()
         todo = [s for s in specs if s.key not in done]
+        skipped = len(specs) - len(todo)
         ran = 0
-        if todo:
+        if until_settled is not None:
+            ran = _run_until_settled(cfg, store, specs, entropy, ex, classes, until_settled,
+                                     quiet)
+        elif todo:
             bar = tqdm(total=len(todo), desc=cfg.study, unit="task", file=sys.stderr,
                        disable=quiet, dynamic_ncols=True)
             bar.set_postfix_str("coupled runs and fits")
@@ -455,7 +467,99 @@ def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False) -
             bar.close()
     finally:
         ex.close()
-    return _finish(store, cfg, out_dir, t0, len(specs) - len(todo), ran)
+    return _finish(store, cfg, out_dir, t0, skipped, ran)
+
+
+#: Random draws added to every open cell per round of ``--until-settled``.
+SETTLE_ROUND_DRAWS = 20
+
+
+def _cell(spec: TaskSpec) -> tuple[float, float]:
+    return spec.speed_kmh, spec.uncertainty_pct
+
+
+def _cell_states(store: Store, cells, limit: dict, entropy: int, margin: float) -> dict:
+    """Per cell: (``None`` while a recommendation is open, else why drawing may stop, draws).
+
+    Only the draws of the rounds so far (index <= ``limit[cell]``) enter, so a
+    resumed run takes the decisions an uninterrupted one took.
+    """
+    from . import verdict
+
+    scores = store.scores()
+    out = {}
+    for cell in cells:
+        rows = scores[(scores["speed_kmh"] == cell[0]) & (scores["uncertainty_pct"] == cell[1])
+                      & (scores["draw"] <= limit[cell])]
+        n = int(rows.loc[rows["draw"] >= 0, "draw"].nunique())
+        table, pairs = verdict.verdicts(rows, entropy)
+        states = [verdict.cell_state(r, pairs, margin) for _, r in table.iterrows()]
+        if not states or "open" in states:
+            out[cell] = (None, n)
+        elif all(st == "settled" for st in states):
+            out[cell] = ("settled: every recommendation names one estimator", n)
+        else:
+            out[cell] = (f"settled or tied within the margin {margin:g} (p95 dynamic NRMSE)", n)
+    return out
+
+
+def _run_until_settled(cfg, store: Store, specs, entropy: int, ex, classes, margin: float,
+                       quiet: bool) -> int:
+    """Run the study's tasks in rounds until each cell's verdict is decided; return tasks run.
+
+    Round k of an open cell runs its tasks whose first draw lies below
+    ``k * SETTLE_ROUND_DRAWS`` (the corner with the first round), so the
+    tasks, their keys and draw indices are those of the fixed-N plan
+    (:func:`plan`, :func:`studies.tasks.draw_seeds`): a study settled at n
+    draws holds exactly the numbers of a fixed run's first n. After each
+    round the verdict of every open cell is recomputed
+    (:func:`studies.verdict.verdicts`, :func:`studies.verdict.cell_state`);
+    a cell stops when every recommendation (sensor case x role) is settled
+    or tied within ``margin``, or at ``cfg.runs`` draws. The draws and the
+    reason are stored per cell (:meth:`studies.store.Store.write_stops`).
+    """
+    from tqdm import tqdm
+
+    cells = sorted({_cell(s) for s in specs})
+    target = dict.fromkeys(cells, 0)
+    limit = dict.fromkeys(cells, -1)  # the last draw index of the rounds so far
+    open_cells, ran, ctx = list(cells), 0, None
+    store.update_meta({"until_settled": {"margin": margin, "round_draws": SETTLE_ROUND_DRAWS}})
+    bar = tqdm(total=0, desc=cfg.study, unit="task", file=sys.stderr, disable=quiet,
+               dynamic_ncols=True)
+    while open_cells:
+        for cell in open_cells:
+            target[cell] = min(cfg.runs, target[cell] + SETTLE_ROUND_DRAWS)
+        done = store.done()
+        due = [s for s in specs if _cell(s) in open_cells and min(s.draws) < target[_cell(s)]]
+        for s in due:
+            limit[_cell(s)] = max(limit[_cell(s)], max(s.draws))
+        todo = [s for s in due if s.key not in done]
+        if todo:
+            if ctx is None:
+                bar.set_postfix_str("coupled runs and fits")
+                ctx = ex.share(prepare(cfg, entropy, ex, classes))
+                bar.set_postfix_str("")
+            bar.total += len(todo)
+            bar.refresh()
+            for spec, result in ex.map(run_task, todo, ctx):
+                store.write_task(spec.key, result)
+                ran += 1
+                bar.update()
+        states = _cell_states(store, open_cells, limit, entropy, margin)
+        stopped = []
+        for cell in open_cells:
+            reason, n = states[cell]
+            if reason is None and target[cell] >= cfg.runs:
+                reason = f"--runs {cfg.runs} reached with a recommendation still open"
+            if reason is not None:
+                stopped.append({"speed_kmh": cell[0], "uncertainty_pct": cell[1],
+                                "n_draws": n, "reason": reason})
+        store.write_stops(stopped)
+        gone = {(r["speed_kmh"], r["uncertainty_pct"]) for r in stopped}
+        open_cells = [c for c in open_cells if c not in gone]
+    bar.close()
+    return ran
 
 
 def _finish(store: Store, cfg, out_dir: Path, t0: float, skipped: int, ran: int) -> dict:

@@ -433,14 +433,18 @@ def friedman(rows: pd.DataFrame, metric: str = METRIC) -> dict | None:
         rank, 1 = best) and ``nemenyi`` (DataFrame of p-values, labels x
         labels); None with fewer than 3 estimators or 2 complete draws.
     """
+    import warnings
+
     import scikit_posthocs as sp
 
     x, labels, _ = paired_matrix(rows, metric)
     if len(labels) < 3 or x.shape[0] < 2:
         return None
-    res = stats.friedmanchisquare(*x.T)
+    with warnings.catch_warnings():  # every draw tied on every estimator: statistic NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = stats.friedmanchisquare(*x.T)
+        nemenyi = sp.posthoc_nemenyi_friedman(x)
     ranks = pd.Series(stats.rankdata(x, axis=1).mean(axis=0), index=labels)
-    nemenyi = sp.posthoc_nemenyi_friedman(x)
     nemenyi.index, nemenyi.columns = labels, labels
     return {"statistic": float(res.statistic), "pvalue": float(res.pvalue),
             "n_draws": int(x.shape[0]), "mean_ranks": ranks, "nemenyi": nemenyi}

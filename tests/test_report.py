@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 from studies import report, verdict
-from studies.report import findings, tables
+from studies.report import findings, tables, twins
 from studies.report.spectra import transfer_magnitude
 
 LABELS = {"akf": True, "uio": True, "akf-rts": False, "gplfm": False}  # label -> online
@@ -465,3 +465,71 @@ def test_tiny_real_study_exports_its_report(tmp_path):
     again = report.export(tmp_path / "again", Store(out / "study.sqlite"))
     for name, path in again.items():
         assert (out / name).read_bytes() == path.read_bytes(), name
+
+
+# ---- verdicts, bounds and the oracle twin on the page ----------------------------------
+
+def test_no_bound_sentence_when_the_scores_break_it(tmp_path):
+    """Errors below |δm/m| in many draws: nothing on the page may claim |δm/m| as a bound."""
+    scores = robustness_scores(base=dict.fromkeys(LABELS, 0.0), levels=(0.0, 20.0))
+    head = scores["head_mass_err_pct"].abs() / 100
+    scores["nrmse_dyn"] = np.where(scores["draw"] % 2 == 0, 0.3 * head, 2.0 * head) + 0.01
+    at20 = (scores["uncertainty_pct"] == 20.0) & (scores["draw"] >= 0)
+    assert (scores["nrmse_dyn"] < head)[at20].mean() > 0.3  # the "floor" broken in many draws
+    html = report.export(tmp_path, FakeStore(meta(), scores, series=series()))["index.html"]
+    text = re.sub(r"<[^>]+>", " ", html.read_text("utf-8")).lower()
+    for claim in ("floor", "whatever the estimator", "cannot beat", "can beat", "no estimator"):
+        assert claim not in text, claim
+    for hit in re.finditer(r"\bbound", text):
+        assert re.search(r"(not a|no|unbounded)\s*$", text[max(0, hit.start() - 12):hit.start()]) \
+            or text[hit.start() - 2:hit.start()] == "un", text[hit.start() - 60:hit.end() + 40]
+
+
+def test_page_never_names_alone_what_a_paired_difference_contradicts(tmp_path):
+    """akf has the lower p95, uio the significantly lower mean: neither may be named alone."""
+    scores = robustness_scores(levels=(20.0,), draws=200, speeds=(250.0,))
+    rng = np.random.default_rng(4)
+    on = scores["label"] == "akf"
+    scores.loc[on, "nrmse_dyn"] = 0.10 + rng.normal(0, 0.002, on.sum())
+    uio = scores["label"] == "uio"
+    tail = rng.uniform(size=uio.sum()) < 0.08  # p95 0.4, but mean about 0.078 < 0.10
+    scores.loc[uio, "nrmse_dyn"] = np.where(tail, 0.4, 0.05 + rng.normal(0, 0.002, uio.sum()))
+    out = report.export(tmp_path, FakeStore(meta(), scores))
+    v = pd.read_csv(out["verdict.csv"])
+    online = v[(v["role"] == "online") & (v["uncertainty_pct"] == 20.0)].iloc[0]
+    assert online["best"] == "akf" and online["tied_with"] == "uio"
+    html = out["index.html"].read_text("utf-8")
+    row = re.search(r"<tr><td>250 km/h</td><td>(.*?)</td>", html).group(1)
+    assert row.startswith('<span class="tied">tied</span> — tied: akf, uio')
+
+
+def test_verdict_csv_has_the_issue_columns_and_summary_md_quotes_it(tmp_path):
+    out = report.export(tmp_path, fake_store())
+    v = pd.read_csv(out["verdict.csv"])
+    assert list(v.columns) == ["speed_kmh", "uncertainty_pct", "sensor_case", "role", "best",
+                               "statistic", "value", "ci_low", "ci_high", "tied_with", "p_best",
+                               "n_draws"]
+    assert len(v) == 2 * 2 * 2  # speeds x levels x roles
+    assert (v["n_draws"] == 12).all() and v["ci_high"].isna().all()  # 12 draws: unbounded above
+    md = out["summary.md"].read_text("utf-8")
+    assert md.startswith("# What the test-robustness study concludes")
+    for _, r in v[v["uncertainty_pct"] == 10.0].iterrows():
+        assert f"| {r['speed_kmh']:g} | {r['role']} | " in md and r["best"] in md
+    assert "draws per cell" not in md.lower()  # fixed N: no stops section
+
+
+def test_model_error_share_from_the_twin_and_not_measured_without_it(tmp_path):
+    scores = robustness_scores(levels=(20.0,), draws=20)
+    html = report.export(tmp_path / "a", FakeStore(meta(), scores))["index.html"].read_text("utf-8")
+    assert "Oracle twin: not measured in this study" in html
+    assert html.count("not measured</td>") >= 2 * len(LABELS)
+    scores["nrmse_dyn_twin"] = scores["nrmse_dyn"] - 0.02
+    scores["std_err_pct"] = -0.5 * scores["head_mass_err_pct"] + 1.0
+    share = twins.model_error_share(scores[(scores["label"] == "akf")
+                                           & (scores["speed_kmh"] == 250.0)], entropy=1)
+    assert share["cost"] == pytest.approx(0.02) and share["cost_low"] == pytest.approx(0.02)
+    slope = twins.sigma_slope(scores[scores["label"] == "uio"])
+    assert slope["slope"] == pytest.approx(-0.5) and slope["high"] - slope["low"] < 1e-9
+    html = report.export(tmp_path / "b", FakeStore(meta(), scores))["index.html"].read_text("utf-8")
+    assert "not measured" not in html and "+0.020</td>" in html and "−0.50" not in html
+    assert "-0.50</td>" in html and "nominal − oracle twin" in html

@@ -166,3 +166,98 @@ def test_friedman_orders_clearly_ranked_estimators():
     assert res["pvalue"] < 1e-10 and res["n_draws"] == 50
     assert res["nemenyi"].loc["a", "c"] < 0.01
     assert verdict.friedman(_scores({"a": base, "b": base})) is None
+
+
+# ---- --until-settled ---------------------------------------------------------------------
+
+SETTLE = """
+kind = "robustness"
+estimators = ["inertial", { name = "inertial", label = "twin-of-inertial" },
+              { name = "inertial", label = "inertial-0.3", params = { highpass_hz = 0.3 } }]
+
+[plant]
+catenary = "en50318-2002"
+source_pantograph = "en50318-2mass"
+pantograph = "seed"
+mode = "replay"
+
+[scenario]
+speeds_kmh = [250]
+uncertainty_pct = [0, 10]
+runs = 6
+corner = true
+
+[execution]
+batch_draws = 2
+"""
+
+
+def _study(tmp_path, name, *extra):
+    from studies.cli import main
+
+    config = tmp_path / "settle.toml"
+    config.write_text(SETTLE, "utf-8")
+    out = tmp_path / name
+    assert main(["study", "settle", "--config", str(config), "--serial", "--quiet", "--seed",
+                 "9", "--out", str(out), *extra]) == 0
+    return out
+
+
+def _keyed(frame):
+    keys = ["speed_kmh", "uncertainty_pct", "draw", "sensor_case", "label"]
+    return frame.drop(columns=["wall_s"]).sort_values(keys).reset_index(drop=True)
+
+
+def test_until_settled_stops_when_decided_and_keeps_the_fixed_run_numbers(tmp_path, monkeypatch):
+    from studies import runner
+    from studies.store import Store
+
+    monkeypatch.setattr(runner, "SETTLE_ROUND_DRAWS", 2)
+    out = _study(tmp_path, "settled", "--until-settled", "0.05")
+    store = Store(out)
+    stops = store.stops()
+    # u = 0: draws 0, 1; u = 10: the corner task (-1, 0) and (1, 2), which starts below 2
+    assert stops["n_draws"].tolist() == [2, 3]
+    # inertial and its twin are one estimator (differences exactly 0): tied within any margin
+    assert all(r.startswith(("settled or tied within the margin 0.05", "settled: every"))
+               for r in stops["reason"]), stops["reason"].tolist()
+    scores = store.scores()
+    assert sorted(scores["draw"].unique()) == [-1, 0, 1, 2]
+    fixed = Store(_study(tmp_path, "fixed", "--runs", "6")).scores()
+    # the settled study holds exactly the fixed run's first draws (draws keyed by value);
+    # --runs is part of the configuration, so the settled run used the file's 6 too
+    first = (fixed["draw"] < 2) | ((fixed["uncertainty_pct"] == 10) & (fixed["draw"] == 2))
+    pd.testing.assert_frame_equal(_keyed(scores), _keyed(fixed[first]))
+    v = pd.read_csv(out / "verdict.csv")
+    for _, row in v.iterrows():  # the two identical ones are never separated
+        if row["best"] in ("inertial", "twin-of-inertial"):
+            assert {"inertial", "twin-of-inertial"} - {row["best"]} <= set(
+                verdict.tied_labels(row))
+    assert "Draws per cell and why drawing stopped" in (out / "index.html").read_text("utf-8")
+    assert "## Draws per cell (--until-settled)" in (out / "summary.md").read_text("utf-8")
+    before = store.stops()
+    store.close()
+    _study(tmp_path, "settled", "--until-settled", "0.05")  # resume: nothing to run
+    again = Store(out)
+    assert len(again.done()) == len(store.done())
+    pd.testing.assert_frame_equal(again.stops(), before)
+
+
+def test_until_settled_stops_at_runs_while_a_verdict_stays_open(tmp_path, monkeypatch):
+    from studies import runner
+    from studies import verdict as v
+    from studies.store import Store
+
+    monkeypatch.setattr(runner, "SETTLE_ROUND_DRAWS", 4)
+    monkeypatch.setattr(v, "cell_state", lambda row, pairs, margin: "open")
+    out = _study(tmp_path, "open", "--until-settled")
+    stops = Store(out).stops()
+    assert stops["n_draws"].tolist() == [6, 6]
+    assert stops["reason"].tolist() == ["--runs 6 reached with a recommendation still open"] * 2
+
+
+def test_until_settled_margin_must_be_positive(capsys):
+    from studies.cli import main
+
+    assert main(["study", "robustness", "--until-settled", "-1"]) == 2
+    assert "margin must be > 0" in capsys.readouterr().err
