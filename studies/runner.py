@@ -465,9 +465,36 @@ def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False,
                 ran += 1
                 bar.update()
             bar.close()
+        _named_examples(cfg, store, entropy, ex, classes)
     finally:
         ex.close()
     return _finish(store, cfg, out_dir, t0, skipped, ran)
+
+
+def _named_examples(cfg, store: Store, entropy: int, ex, classes) -> None:
+    """Re-run the report's named draws (:func:`studies.verdict.named_draws`) keeping their series.
+
+    A draw's numbers depend only on its coordinates (:func:`studies.tasks.draw_seeds`),
+    so re-running it reproduces the stored scores; only the series are kept
+    (:meth:`studies.store.Store.write_examples`). Draws already kept are skipped.
+    """
+    from .report.tables import headline_case
+    from .verdict import named_draws
+
+    scores = store.scores()
+    if scores.empty:
+        return
+    named = named_draws(scores, headline_case(scores)["sensor_case"])
+    have = store.example_keys()
+    todo = {TaskSpec(f"example|v={named['speed_kmh']:g}|u={level:g}|draw={draw}",
+                     named["speed_kmh"], level, (draw,), series=True): name
+            for level, draw, name in named["draws"]
+            if (named["speed_kmh"], level, draw) not in have}
+    if not todo:
+        return
+    shared = ex.share(prepare(cfg, entropy, ex, classes))
+    for spec, result in ex.map(run_task, list(todo), shared):
+        store.write_examples(spec.uncertainty_pct, spec.draws[0], todo[spec], result)
 
 
 #: Random draws added to every open cell per round of ``--until-settled``.

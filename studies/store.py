@@ -11,6 +11,9 @@
   non-finite values in a task, with its message;
 * ``series_truth`` / ``series_estimate``: the example time series
   (uncertainty 0, draw 0), arrays stored as ``.npy`` bytes;
+* ``examples_truth`` / ``examples_estimate``: the series of the report's
+  named draws (per level at the worst speed: the corner and the draw nearest
+  the median error, :meth:`Store.write_examples`);
 * ``stops``: per (speed, level) cell of an ``--until-settled`` run, how many
   random draws it got and why it stopped (:meth:`Store.write_stops`).
 
@@ -88,6 +91,15 @@ CREATE TABLE IF NOT EXISTS series_truth (speed_kmh REAL, sensor_case TEXT, dt RE
 CREATE TABLE IF NOT EXISTS series_estimate (speed_kmh REAL, sensor_case TEXT, label TEXT,
                                             estimate BLOB, variance BLOB,
                                             UNIQUE (speed_kmh, sensor_case, label));
+CREATE TABLE IF NOT EXISTS examples_truth (speed_kmh REAL, uncertainty_pct REAL, draw INTEGER,
+                                           name TEXT, sensor_case TEXT, dt REAL, t BLOB,
+                                           truth BLOB, in_window BLOB,
+                                           UNIQUE (speed_kmh, uncertainty_pct, draw, sensor_case));
+CREATE TABLE IF NOT EXISTS examples_estimate (speed_kmh REAL, uncertainty_pct REAL,
+                                              draw INTEGER, sensor_case TEXT, label TEXT,
+                                              estimate BLOB, variance BLOB,
+                                              UNIQUE (speed_kmh, uncertainty_pct, draw,
+                                                      sensor_case, label));
 CREATE TABLE IF NOT EXISTS stops ({_cols(STOP_COLUMNS)}, UNIQUE (speed_kmh, uncertainty_pct));
 """
 
@@ -221,6 +233,33 @@ class Store:
             con.execute("INSERT INTO tasks VALUES (?, ?, ?, ?)",
                         (task_key, result.wall_s, len(result.rows), len(result.failures)))
 
+    def write_examples(self, uncertainty_pct: float, draw: int, name: str, result) -> None:
+        """Store the series of one named draw, in one transaction.
+
+        Parameters
+        ----------
+        uncertainty_pct : float
+            The draw's level.
+        draw : int
+            Its index (``-1`` the corner).
+        name : str
+            Why it is shown (e.g. ``"corner"``, ``"nearest the median"``).
+        result : studies.tasks.TaskResult
+            A one-draw task's result with its series (its score rows are not
+            stored again).
+        """
+        con = self._connect()
+        with con:
+            for s in result.series_truth:
+                con.execute("INSERT OR REPLACE INTO examples_truth VALUES (?, ?, ?, ?, ?, ?, ?, "
+                            "?, ?)", (s["speed_kmh"], uncertainty_pct, int(draw), name,
+                                      s["sensor_case"], s["dt"], _blob(s["t"]),
+                                      _blob(s["truth"]), _blob(s["in_window"])))
+            for s in result.series_estimate:
+                con.execute("INSERT OR REPLACE INTO examples_estimate VALUES (?, ?, ?, ?, ?, ?, "
+                            "?)", (s["speed_kmh"], uncertainty_pct, int(draw), s["sensor_case"],
+                                   s["label"], _blob(s["estimate"]), _blob(s["variance"])))
+
     def write_stops(self, rows) -> None:
         """Record, per (speed, level) cell, its random draws and why drawing stopped.
 
@@ -299,6 +338,38 @@ class Store:
             _, _, dt, t, truth, win = truths[(speed, case)]
             out.append({"speed_kmh": speed, "sensor_case": case, "label": label, "dt": dt,
                         "t": _array(t), "truth": _array(truth), "estimate": _array(est),
+                        "variance": _array(var), "in_window": _array(win).astype(bool)})
+        return out
+
+
+    def example_keys(self) -> set[tuple]:
+        """(speed, level, draw) of the named draws whose series are stored."""
+        con = self._connect()
+        try:
+            return {tuple(r) for r in con.execute(
+                "SELECT DISTINCT speed_kmh, uncertainty_pct, draw FROM examples_truth")}
+        except sqlite3.OperationalError:  # a store from before the table existed
+            return set()
+
+    def examples(self) -> list[dict]:
+        """Series of the named draws: one dict per (speed, level, draw, case, label).
+
+        Keys those of :meth:`series` plus ``uncertainty_pct``, ``draw`` and
+        ``name``; empty for a store without them.
+        """
+        con = self._connect()
+        if "examples_truth" not in {r[0] for r in con.execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table'")}:
+            return []
+        truths = {r[:3] + (r[4],): r for r in con.execute("SELECT * FROM examples_truth")}
+        out = []
+        for speed, level, draw, case, label, est, var in con.execute(
+                "SELECT * FROM examples_estimate ORDER BY speed_kmh, uncertainty_pct, draw, "
+                "sensor_case, label"):
+            _, _, _, name, _, dt, t, truth, win = truths[(speed, level, draw, case)]
+            out.append({"speed_kmh": speed, "uncertainty_pct": level, "draw": draw, "name": name,
+                        "sensor_case": case, "label": label, "dt": dt, "t": _array(t),
+                        "truth": _array(truth), "estimate": _array(est),
                         "variance": _array(var), "in_window": _array(win).astype(bool)})
         return out
 

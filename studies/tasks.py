@@ -75,12 +75,16 @@ class TaskSpec:
         The cell.
     draws : tuple of int
         Draw indices (``-1`` is the corner).
+    series : bool
+        Keep the time series of every draw (the report's named draws); by
+        default only uncertainty 0, draw 0 keeps them.
     """
 
     key: str
     speed_kmh: float
     uncertainty_pct: float
     draws: tuple
+    series: bool = False
 
 
 @dataclass(frozen=True)
@@ -236,7 +240,7 @@ def run_task(spec: TaskSpec, ctx: Context) -> TaskResult:
                            mode=ctx.mode, start=start)
             coords = {"speed_kmh": spec.speed_kmh, "uncertainty_pct": spec.uncertainty_pct,
                       "draw": draw, "sensor_case": case.label}
-            example = spec.uncertainty_pct == 0 and draw == 0
+            example = spec.series or (spec.uncertainty_pct == 0 and draw == 0)
             _score_case(out, spec, ctx, case, data, coords, head_err, example, panto)
     out.wall_s = time.perf_counter() - t0
     return out

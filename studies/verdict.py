@@ -448,3 +448,44 @@ def friedman(rows: pd.DataFrame, metric: str = METRIC) -> dict | None:
     nemenyi.index, nemenyi.columns = labels, labels
     return {"statistic": float(res.statistic), "pvalue": float(res.pvalue),
             "n_draws": int(x.shape[0]), "mean_ranks": ranks, "nemenyi": nemenyi}
+
+
+def named_draws(scores: pd.DataFrame, sensor_case: str | None = None) -> dict:
+    """The draws the report shows as time series: per level at the worst speed.
+
+    The worst speed is the one with the largest median dynamic NRMSE over
+    the random draws of every estimator at the study's highest level. At
+    each level of that speed: the corner (draw -1, where the study has it)
+    and the random draw whose median over estimators is nearest the median
+    of those per-draw medians (the typical draw; ties: the lower index).
+
+    Parameters
+    ----------
+    scores : DataFrame
+        ``store.scores()``.
+    sensor_case : str, optional
+        Only this case's rows (default: all).
+
+    Returns
+    -------
+    dict
+        ``{"speed_kmh": float, "draws": [(uncertainty_pct, draw, name), ...]}``
+        with ``name`` ``"corner"`` or ``"nearest the median"``; empty
+        ``draws`` without scores.
+    """
+    rows = scores if sensor_case is None else scores[scores["sensor_case"] == sensor_case]
+    rnd = rows[(rows["draw"] >= 0) & rows[METRIC].notna()]
+    if rnd.empty:
+        return {"speed_kmh": float("nan"), "draws": []}
+    top = rnd[rnd["uncertainty_pct"] == rnd["uncertainty_pct"].max()]
+    speed = float(top.groupby("speed_kmh")[METRIC].median().sort_index().idxmax())
+    out = []
+    for level in sorted(rows.loc[rows["speed_kmh"] == speed, "uncertainty_pct"].unique()):
+        at = rows[(rows["speed_kmh"] == speed) & (rows["uncertainty_pct"] == level)]
+        if (at["draw"] == -1).any():
+            out.append((float(level), -1, "corner"))
+        per_draw = at[at["draw"] >= 0].groupby("draw")[METRIC].median().sort_index()
+        if len(per_draw):
+            gap = (per_draw - per_draw.median()).abs()
+            out.append((float(level), int(gap.idxmin()), "nearest the median"))
+    return {"speed_kmh": speed, "draws": out}

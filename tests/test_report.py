@@ -22,10 +22,11 @@ METRICS = list(tables.WORSE)
 
 
 class FakeStore:
-    """The four read methods of ``studies.store.Store`` over prepared objects."""
+    """The read methods of ``studies.store.Store`` over prepared objects."""
 
-    def __init__(self, meta, scores, failures=None, series=()):
+    def __init__(self, meta, scores, failures=None, series=(), examples=()):
         self._meta, self._scores, self._series = meta, scores, list(series)
+        self._examples = list(examples)
         self._failures = failures if failures is not None else pd.DataFrame(
             columns=["task_key", "speed_kmh", "uncertainty_pct", "draw", "sensor_case",
                      "label", "message"])
@@ -41,6 +42,9 @@ class FakeStore:
 
     def series(self):
         return list(self._series)
+
+    def examples(self):
+        return list(self._examples)
 
 
 def meta(kind="robustness", labels=LABELS):
@@ -315,7 +319,8 @@ def test_page_sections_in_order_and_self_contained(tmp_path):
     html = report.export(tmp_path, fake_store())["index.html"].read_text("utf-8")
     ids = re.findall(r'<section id="([^"]+)"', html)
     assert ids == ["recommendation", "ranking", "paired", "model-error", "speed", "uncertainty",
-                   "head-mass", "series", "statistics", "transfer", "failures", "provenance"]
+                   "uncertainty-draws", "head-mass", "series", "statistics", "transfer",
+                   "failures", "provenance"]
     assert "<script" not in html.lower() and "<link" not in html.lower()
     assert not re.search(r'(src|href)="(?!data:|#)', html)
     assert "http://" not in html and "https://" not in html
@@ -462,6 +467,13 @@ def test_tiny_real_study_exports_its_report(tmp_path):
     assert re.findall(r'<section id="([^"]+)"', html)[:2] == ["recommendation", "ranking"]
     assert "seed_entropy</dt><dd>5" in html
     _check_pngs(html)
+    # the engine kept the named draws' series: per level the typical draw, and the corner
+    kept = {(e["uncertainty_pct"], e["draw"], e["name"]) for e in
+            Store(out / "study.sqlite").examples()}
+    assert {(lv, n) for lv, _, n in kept} == {(0.0, "nearest the median"), (10.0, "corner"),
+                                              (10.0, "nearest the median")}
+    section = html[html.index('<section id="uncertainty-draws">'):]
+    assert "needs the named draws' series" not in section.split("</section>")[0]
     again = report.export(tmp_path / "again", Store(out / "study.sqlite"))
     for name, path in again.items():
         assert (out / name).read_bytes() == path.read_bytes(), name
@@ -533,3 +545,32 @@ def test_model_error_share_from_the_twin_and_not_measured_without_it(tmp_path):
     html = report.export(tmp_path / "b", FakeStore(meta(), scores))["index.html"].read_text("utf-8")
     assert "not measured" not in html and "+0.020</td>" in html and "−0.50" not in html
     assert "-0.50</td>" in html and "nominal − oracle twin" in html
+
+
+def test_uncertainty_figure_and_table_on_the_named_draws(tmp_path):
+    scores = robustness_scores(levels=(0.0, 10.0, 20.0), draws=7)
+    scores = scores[(scores["uncertainty_pct"] > 0) | (scores["draw"] >= 0)].copy()  # no 0 % corner
+    scores.loc[scores["speed_kmh"] == 300.0, "nrmse_dyn"] += 0.5  # 300 km/h is the worst
+    named = verdict.named_draws(scores)
+    assert named["speed_kmh"] == 300.0
+    names = [(lv, n) for lv, _, n in named["draws"]]
+    assert names == [(0.0, "nearest the median"), (10.0, "corner"), (10.0, "nearest the median"),
+                     (20.0, "corner"), (20.0, "nearest the median")]
+    per_draw = scores[(scores["speed_kmh"] == 300.0) & (scores["uncertainty_pct"] == 20.0)
+                      & (scores["draw"] >= 0)].groupby("draw")["nrmse_dyn"].median()
+    median_draw = [d for lv, d, n in named["draws"] if lv == 20.0 and n != "corner"][0]
+    gap = (per_draw - per_draw.median()).abs()
+    assert gap[median_draw] == gap.min()
+    examples = []
+    for lv, d, n in named["draws"]:
+        for e in series(speeds=(300.0,), seed=int(lv) + d + 5):
+            examples.append({**e, "uncertainty_pct": lv, "draw": d, "name": n})
+    store = FakeStore(meta(), scores, series=series(), examples=examples)
+    html = report.export(tmp_path, store)["index.html"].read_text("utf-8")
+    section = html[html.index('<section id="uncertainty-draws">'):
+                   html.index('<section id="head-mass">')]
+    assert len(_check_pngs(section)) == 4  # series and histograms, corner and median draw
+    assert "(300 km/h" in section
+    stats_rows = re.findall(r'<th id="T_named1_level2_row\d+"[^>]*>([^<]*)</th>', section)
+    assert stats_rows[:len(LABELS) + 1] == ["truth", *sorted(LABELS)]
+    assert 'id="T_levelstats"' in section

@@ -213,6 +213,58 @@ def time_series(entries: list[dict]) -> str | None:
 
 
 @_plain_text
+def named_draw(entries: list[dict], histogram: bool = False) -> str | None:
+    """Truth and estimate of one named draw per uncertainty level (columns) and estimator (rows).
+
+    The seed method's uncertainty figure: at the worst speed, the 20 Hz
+    low-passed truth (grey) and estimate (red) over the report window, or
+    with ``histogram`` their histograms, one column per level.
+
+    Parameters
+    ----------
+    entries : list of dict
+        ``store.examples()`` entries of one speed, sensor case and name.
+    histogram : bool
+        Histograms instead of time series.
+
+    Returns
+    -------
+    str or None
+        PNG data URI, or None without entries.
+    """
+    if not entries:
+        return None
+    levels = sorted({float(e["uncertainty_pct"]) for e in entries})
+    labels = sorted({e["label"] for e in entries})
+    fig, axes = _figure(1.9 * len(levels) + 0.8, 0.95 * len(labels) + 0.7, len(labels),
+                        len(levels), sharex=True, sharey=not histogram)
+    at = {(float(e["uncertainty_pct"]), e["label"]): e for e in entries}
+    for i, label in enumerate(labels):
+        for j, level in enumerate(levels):
+            ax = axes[i][j]
+            entry = at.get((level, label))
+            if entry is None:
+                ax.set_visible(False)
+                continue
+            t, truth, est = _window(entry)
+            if histogram:
+                bins = np.histogram_bin_edges(np.concatenate([truth, est]), bins=25)
+                ax.hist(truth, bins=bins, color="0.4", histtype="stepfilled", alpha=0.4)
+                ax.hist(est, bins=bins, color="tab:red", histtype="step")
+                ax.set_yticks([])
+            else:
+                ax.plot(t, truth, color="0.4", lw=0.6)
+                ax.plot(t, est, color="tab:red", lw=0.6)
+            if i == 0:
+                ax.set_title(f"{level:g} % (draw {entry['draw']})", fontsize="small")
+            if j == 0:
+                ax.set_ylabel(label, fontsize="x-small")
+            ax.tick_params(labelsize="x-small")
+    fig.supxlabel("contact force (N)" if histogram else "time (s)", fontsize="small")
+    return data_uri(fig)
+
+
+@_plain_text
 def transfer(entries: list[dict]) -> tuple[str | None, list[dict]]:
     """|P̂/P| over 0.5-20 Hz per estimator, one panel per speed.
 
@@ -332,5 +384,5 @@ def sensor_cases(table: pd.DataFrame, order: list) -> str | None:
 
 
 __all__ = ["DPI", "data_uri", "error_vs_speed", "error_vs_uncertainty", "error_vs_head_mass",
-           "critical_difference",
+           "critical_difference", "named_draw",
            "time_series", "transfer", "sensor_cases"]

@@ -253,7 +253,30 @@ def _draws_text(stops: pd.DataFrame, verdict: pd.DataFrame, case: dict) -> dict:
             "the margin, or --runs was reached (--until-settled)"}
 
 
-def _scored(scores, summ, series, meta, judged, stops=None) -> dict:
+def _named_section(scores, summ, examples, case) -> dict:
+    """The seed method's uncertainty figure and table on the named draws, and over all draws."""
+    named = _verdict.named_draws(scores, case["sensor_case"])
+    speed = named["speed_kmh"]
+    kinds = []
+    for name in ("corner", "nearest the median"):
+        keys = {(lv, d) for lv, d, n in named["draws"] if n == name}
+        entries = [e for e in examples if float(e["speed_kmh"]) == speed
+                   and e["sensor_case"] == case["sensor_case"]
+                   and (float(e["uncertainty_pct"]), int(e["draw"])) in keys]
+        if not keys:
+            continue
+        kinds.append({"name": name, "series": figures.named_draw(entries),
+                      "histogram": figures.named_draw(entries, histogram=True),
+                      "stats": html_table(tables.named_statistics(entries),
+                                          f"named{len(kinds)}", precision=2)
+                      if entries else None})
+    over_all = tables.level_statistics(summ, speed, case) if np.isfinite(speed) else None
+    return {"speed_kmh": speed, "kinds": kinds,
+            "over_all": html_table(over_all, "levelstats", precision=2)
+            if over_all is not None and len(over_all) else None}
+
+
+def _scored(scores, summ, series, meta, judged, stops=None, examples=()) -> dict:
     case = tables.headline_case(scores)
     verdict, pairs = judged
     entropy = int(meta.get("seed_entropy") or 0)
@@ -278,6 +301,7 @@ def _scored(scores, summ, series, meta, judged, stops=None) -> dict:
         "fig_speed": figures.error_vs_speed(rows),
         "fig_uncertainty": figures.error_vs_uncertainty(every_level),
         "fig_head_mass": figures.error_vs_head_mass(every_level),
+        "named": _named_section(scores, summ, list(examples), case),
         "speeds": _speed_sections(summ, series, case),
         "fig_transfer": uri, "resolution": resolution,
         "sensors": _sensor_section(scores, meta) if meta.get("kind") == "sensors" else None,
@@ -307,7 +331,7 @@ def context(store, judged=None) -> dict:
     ----------
     store : studies.store.Store
         Anything with ``meta()``, ``scores()``, ``failures()`` and ``series()``
-        (``stops()`` is read when present).
+        (``stops()`` and ``examples()`` are read when present).
     judged : (DataFrame, DataFrame), optional
         :func:`judge` of the store, if already computed.
 
@@ -331,7 +355,9 @@ def context(store, judged=None) -> dict:
            "n_failures": len(failures), "scored": None}
     if len(scores):
         stops = store.stops() if hasattr(store, "stops") else None
-        ctx["scored"] = _scored(scores, summ, series, meta, judged or judge(store), stops)
+        examples = store.examples() if hasattr(store, "examples") else []
+        ctx["scored"] = _scored(scores, summ, series, meta, judged or judge(store), stops,
+                                examples)
     return ctx
 
 

@@ -360,3 +360,66 @@ def failure_groups(failures: pd.DataFrame) -> pd.DataFrame:
                    "sensor cases", "first task"]
     return out.sort_values(["rows", "estimator"], ascending=[False, True],
                            kind="stable").reset_index(drop=True)
+
+
+#: EN 50317 statistics of the uncertainty table, in order.
+_NAMED_STATS = ("mean", "std", "stat_max", "stat_min", "max", "min")
+
+
+def named_statistics(entries: list[dict]) -> pd.DataFrame:
+    """EN 50317 statistics of the truth and every estimate of named draws, per level.
+
+    Parameters
+    ----------
+    entries : list of dict
+        ``store.examples()`` entries of one speed, sensor case and name.
+
+    Returns
+    -------
+    DataFrame
+        Index (uncertainty %, draw, signal; ``truth`` first per level),
+        columns mean, σ, statistical max/min, max, min (N) over the report
+        window after the 20 Hz low-pass.
+    """
+    from estimators.scoring import statistics
+
+    records, index = [], []
+    for e in sorted(entries, key=lambda e: (float(e["uncertainty_pct"]), e["label"])):
+        level = float(e["uncertainty_pct"])
+        if (level, e["draw"], "truth") not in index:
+            st = statistics(e["truth"], e["dt"], window=e["in_window"])
+            records.append({k: getattr(st, k) for k in _NAMED_STATS})
+            index.append((level, e["draw"], "truth"))
+        st = statistics(e["estimate"], e["dt"], window=e["in_window"])
+        records.append({k: getattr(st, k) for k in _NAMED_STATS})
+        index.append((level, e["draw"], e["label"]))
+    frame = pd.DataFrame(records, columns=list(_NAMED_STATS))
+    frame.columns = ["mean_N", "std_N", "stat_max_N", "stat_min_N", "max_N", "min_N"]
+    frame.index = pd.MultiIndex.from_tuples(index, names=["uncertainty %", "draw", "signal"])
+    return frame
+
+
+def level_statistics(summ: pd.DataFrame, speed: float, case: dict) -> pd.DataFrame:
+    """Medians over all draws of the statistics of the truth and every estimate, per level.
+
+    Parameters
+    ----------
+    summ : DataFrame
+        :func:`summary` output.
+    speed : float
+        Speed (km/h).
+    case : dict
+        :func:`headline_case` output (its level is ignored: every level).
+
+    Returns
+    -------
+    DataFrame
+        Index (uncertainty %, signal), columns :data:`SIGNAL_STATS`.
+    """
+    parts = []
+    for level in sorted(summ.loc[summ["speed_kmh"] == speed, "uncertainty_pct"].unique()):
+        table = signal_statistics(summ, speed, {**case, "uncertainty_pct": level})
+        table.index = pd.MultiIndex.from_product([[float(level)], table.index],
+                                                 names=["uncertainty %", "signal"])
+        parts.append(table)
+    return pd.concat(parts) if parts else pd.DataFrame(columns=list(SIGNAL_STATS))
