@@ -261,3 +261,36 @@ def test_until_settled_margin_must_be_positive(capsys):
 
     assert main(["study", "robustness", "--until-settled", "-1"]) == 2
     assert "margin must be > 0" in capsys.readouterr().err
+
+
+def test_a_store_written_before_twins_stops_and_examples_reads_and_upgrades(tmp_path):
+    """Old stores: no twin columns (NaN), no stops (empty), no examples; resume upgrades."""
+    import sqlite3
+
+    from studies import store as st
+
+    old = [c for c in st.SCORE_COLUMNS if c not in st.OPTIONAL_COLUMNS]
+    path = tmp_path / st.FILENAME
+    con = sqlite3.connect(path)
+    con.executescript("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);"
+                      "CREATE TABLE tasks (task_key TEXT PRIMARY KEY, wall_s REAL, n_rows INTEGER,"
+                      " n_failed INTEGER);"
+                      f"CREATE TABLE scores ({st._cols(old)});"
+                      f"CREATE TABLE failures ({st._cols(st.FAILURE_COLUMNS)});")
+    row = {c: 0.1 for c in old} | {"speed_kmh": 250.0, "uncertainty_pct": 20.0, "draw": 3,
+                                   "sensor_case": "default", "label": "akf", "estimator": "akf",
+                                   "sensor_told": 1, "online": 1, "task_key": "k"}
+    con.execute(f"INSERT INTO scores VALUES ({', '.join('?' * len(old))})",
+                [row[c] for c in old])
+    con.commit()
+    con.close()
+    store = st.Store(tmp_path)
+    scores = store.scores()
+    assert list(scores.columns) == st.SCORE_COLUMNS
+    assert scores[st.OPTIONAL_COLUMNS].isna().all().all() and scores["draw"].tolist() == [3]
+    assert store.stops().empty and store.examples() == [] and store.example_keys() == set()
+    store.upgrade()
+    assert set(st.OPTIONAL_COLUMNS) <= set(store._columns("scores"))
+    store.write_stops([{"speed_kmh": 250.0, "uncertainty_pct": 20.0, "n_draws": 40,
+                        "reason": "settled: every recommendation names one estimator"}])
+    assert store.stops()["n_draws"].tolist() == [40]
