@@ -36,7 +36,9 @@ matrix, so the pairing is kept), and the Wilcoxon signed-rank p-value of the
 per-draw differences (:func:`scipy.stats.wilcoxon`). One set of resamples
 serves every pair and ``p_best``, the share of resamples in which the
 named best has the lowest p95, so the numbers of one cell agree with each
-other. The resampling generator is seeded from the study's entropy and the
+other (a tie of p95 within a resample counts for the first label). With fewer
+than :data:`MIN_DRAWS` complete draws no interval is given and nothing is
+separated. The resampling generator is seeded from the study's entropy and the
 cell's coordinates (:func:`cell_seed`): the same store gives the same
 verdict, in any process.
 
@@ -91,6 +93,11 @@ VERDICT_COLUMNS = ["speed_kmh", "uncertainty_pct", "sensor_case", "role", "best"
 PAIR_COLUMNS = ["speed_kmh", "uncertainty_pct", "sensor_case", "role", "a", "b", "n_draws",
                 "p95_a", "p95_b", "p95_diff", "p95_diff_low", "p95_diff_high", "mean_diff",
                 "mean_diff_low", "mean_diff_high", "wilcoxon_p"]
+#: Fewest complete draws with which a pair can be separated: with 6 draws all favouring one
+#: estimator a two-sided sign test reaches p = 2 * 2**-6 = 0.031 < 0.05, with 5 it cannot
+#: (0.063); below this the percentile bootstrap of so few draws is no interval, and every
+#: CI is NaN (nothing separated, everything tied).
+MIN_DRAWS = 6
 #: Cell coordinates of both tables.
 CELL = ["speed_kmh", "uncertainty_pct", "sensor_case"]
 #: First element of a verdict's spawn key: keeps its stream apart from the draws' 3-element keys.
@@ -259,17 +266,17 @@ def compare(x: np.ndarray, labels: list, rng: np.random.Generator,
     n, k = x.shape
     p95 = np.percentile(x, 100 * QUANTILE, axis=0)
     best = int(np.argmin(p95))  # ties: the first label
-    boot_p95, boot_mean = _resampled(x, rng, n_boot) if n > 1 else (np.tile(p95, (1, 1)),
-                                                                    x.mean(0, keepdims=True))
+    boot_p95, boot_mean = _resampled(x, rng, n_boot)
+    ci = _ci if n >= MIN_DRAWS else (lambda _: (float("nan"), float("nan")))
     pairs = []
     for i, j in combinations(range(k), 2):
         d95 = boot_p95[:, j] - boot_p95[:, i]
         dmean = boot_mean[:, j] - boot_mean[:, i]
         pairs.append({"a": labels[i], "b": labels[j], "n_draws": n, "p95_a": float(p95[i]),
                       "p95_b": float(p95[j]), "p95_diff": float(p95[j] - p95[i]),
-                      **dict(zip(("p95_diff_low", "p95_diff_high"), _ci(d95), strict=True)),
+                      **dict(zip(("p95_diff_low", "p95_diff_high"), ci(d95), strict=True)),
                       "mean_diff": float(np.mean(x[:, j] - x[:, i])),
-                      **dict(zip(("mean_diff_low", "mean_diff_high"), _ci(dmean), strict=True)),
+                      **dict(zip(("mean_diff_low", "mean_diff_high"), ci(dmean), strict=True)),
                       "wilcoxon_p": _wilcoxon(x[:, j] - x[:, i])})
     tied = [labels[o] for o in np.argsort(p95, kind="stable") if o != best
             and not separated(oriented(pairs, labels[best], labels[o]))]

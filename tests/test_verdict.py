@@ -87,6 +87,14 @@ def test_pairing_separates_what_the_marginal_intervals_cannot():
     assert pairs[0]["wilcoxon_p"] < 1e-10
 
 
+def test_too_few_draws_separate_nothing():
+    x = np.column_stack([np.full(5, 0.1), np.full(5, 0.5)])  # b worse on every one of 5 draws
+    v, pairs = verdict.compare(x, ["a", "b"], np.random.default_rng(0))
+    assert v["tied_with"] == "b" and np.isnan(pairs[0]["p95_diff_low"])
+    v, _ = verdict.compare(np.vstack([x, x[:1]]), ["a", "b"], np.random.default_rng(0))
+    assert v["tied_with"] == ""
+
+
 def test_a_pair_inside_the_noise_is_tied():
     rng = np.random.default_rng(8)
     a = rng.gamma(3.0, 0.03, 40)
@@ -184,7 +192,7 @@ mode = "replay"
 [scenario]
 speeds_kmh = [250]
 uncertainty_pct = [0, 10]
-runs = 6
+runs = 12
 corner = true
 
 [execution]
@@ -212,21 +220,20 @@ def test_until_settled_stops_when_decided_and_keeps_the_fixed_run_numbers(tmp_pa
     from studies import runner
     from studies.store import Store
 
-    monkeypatch.setattr(runner, "SETTLE_ROUND_DRAWS", 2)
+    monkeypatch.setattr(runner, "SETTLE_ROUND_DRAWS", verdict.MIN_DRAWS)
     out = _study(tmp_path, "settled", "--until-settled", "0.05")
     store = Store(out)
     stops = store.stops()
-    # u = 0: draws 0, 1; u = 10: the corner task (-1, 0) and (1, 2), which starts below 2
-    assert stops["n_draws"].tolist() == [2, 3]
+    # u = 0: draws 0-5; u = 10: the corner task (-1, 0), then (1, 2) ... (5, 6), starting below 6
+    assert stops["n_draws"].tolist() == [6, 7]
     # inertial and its twin are one estimator (differences exactly 0): tied within any margin
     assert all(r.startswith(("settled or tied within the margin 0.05", "settled: every"))
                for r in stops["reason"]), stops["reason"].tolist()
     scores = store.scores()
-    assert sorted(scores["draw"].unique()) == [-1, 0, 1, 2]
-    fixed = Store(_study(tmp_path, "fixed", "--runs", "6")).scores()
-    # the settled study holds exactly the fixed run's first draws (draws keyed by value);
-    # --runs is part of the configuration, so the settled run used the file's 6 too
-    first = (fixed["draw"] < 2) | ((fixed["uncertainty_pct"] == 10) & (fixed["draw"] == 2))
+    assert sorted(scores["draw"].unique()) == list(range(-1, 7))
+    fixed = Store(_study(tmp_path, "fixed")).scores()
+    # the settled study holds exactly the fixed run's first draws (draws keyed by value)
+    first = (fixed["draw"] < 6) | ((fixed["uncertainty_pct"] == 10) & (fixed["draw"] == 6))
     pd.testing.assert_frame_equal(_keyed(scores), _keyed(fixed[first]))
     v = pd.read_csv(out / "verdict.csv")
     for _, row in v.iterrows():  # the two identical ones are never separated
@@ -252,8 +259,8 @@ def test_until_settled_stops_at_runs_while_a_verdict_stays_open(tmp_path, monkey
     monkeypatch.setattr(v, "cell_state", lambda row, pairs, margin: "open")
     out = _study(tmp_path, "open", "--until-settled")
     stops = Store(out).stops()
-    assert stops["n_draws"].tolist() == [6, 6]
-    assert stops["reason"].tolist() == ["--runs 6 reached with a recommendation still open"] * 2
+    assert stops["n_draws"].tolist() == [12, 12]
+    assert stops["reason"].tolist() == ["--runs 12 reached with a recommendation still open"] * 2
 
 
 def test_until_settled_margin_must_be_positive(capsys):
