@@ -117,6 +117,12 @@ def _cmd_study(args) -> int:
                            until_settled=args.until_settled)
     print(f"{cfg.study}: ran {res['ran']} tasks ({res['skipped']} already stored), "
           f"{res['failed']} failed estimator rows, {res['wall_s']:.1f} s")
+    if args.until_settled is not None:
+        from .store import Store
+
+        for _, r in Store(res["store"]).stops().iterrows():
+            print(f"  {r['speed_kmh']:g} km/h, {r['uncertainty_pct']:g} %: {r['n_draws']} draws, "
+                  f"{r['reason']}")
     for path in [res["store"], *res["files"].values()]:
         print(f"wrote {path}")
     return 0
