@@ -45,13 +45,18 @@ verdict, in any process.
 Who is best
 -----------
 ``best`` is the lowest p95 of its role. Another estimator is *separated*
-from it when the paired p95 difference's CI lies above 0 and the paired mean
-difference's CI does not lie below 0 (a significantly better mean would
-contradict naming the best). Every estimator not separated is listed in
+from it when the 95 % CIs of both the paired p95 difference and the paired
+mean difference lie above 0. Requiring both keeps a pick that survives either
+reading: a significantly better mean would contradict it, and with a few
+dozen draws the bootstrap of a 95th percentile resamples the same two or
+three worst draws, so its interval is too narrow to stand alone (the
+order-statistic interval has no upper end below 72 draws); the mean carries
+the evidence there. Every estimator not separated is listed in
 ``tied_with``; a recommendation names one estimator only when that list is
-empty. A tie is *within the margin* m when every tied member's paired p95
-difference CI lies inside [-m, m]: the data then show they are equal to
-within m, and more draws would not change the advice (:func:`cell_state`).
+empty. A tie is *within the margin* m when every tied member's paired
+difference CIs, p95 and mean, lie inside [-m, m]: the data then show they
+are equal to within m, and more draws would not change the advice
+(:func:`cell_state`).
 
 Friedman and the critical-difference diagram
 --------------------------------------------
@@ -234,10 +239,9 @@ def separated(pair: dict) -> bool:
     Returns
     -------
     bool
-        The p95 difference's CI lies above 0 and the mean difference's CI
-        does not lie below 0.
+        Both the p95 difference's and the mean difference's CI lie above 0.
     """
-    return bool(pair["p95_diff_low"] > 0 and not pair["mean_diff_high"] < 0)
+    return bool(pair["p95_diff_low"] > 0 and pair["mean_diff_low"] > 0)
 
 
 def compare(x: np.ndarray, labels: list, rng: np.random.Generator,
@@ -382,8 +386,9 @@ def cell_state(verdict_row, pairs: pd.DataFrame, margin: float) -> str:
         {c: verdict_row[c] for c in CELL + ["role"]})).all(axis=1)].to_dict("records")
     for label in tied:
         p = oriented(mine, verdict_row["best"], label)
-        if not (-margin <= p["p95_diff_low"] and p["p95_diff_high"] <= margin):
-            return "open"
+        for stat in ("p95_diff", "mean_diff"):
+            if not (-margin <= p[stat + "_low"] and p[stat + "_high"] <= margin):
+                return "open"
     return f"tied within margin {margin:g}"
 
 
