@@ -400,7 +400,8 @@ def sentence(row, pairs: pd.DataFrame | None = None) -> str:
     row : Mapping
         A verdict row.
     pairs : DataFrame, optional
-        The pair table, to quote each tied member's paired p95 difference.
+        The pair table, to quote each tied member's paired p95 and mean
+        differences with their intervals.
 
     Returns
     -------
@@ -422,9 +423,10 @@ def sentence(row, pairs: pd.DataFrame | None = None) -> str:
         parts = []
         for label in tied:
             p = oriented(mine, row["best"], label)
-            parts.append(f"{label} {p['p95_diff']:+.3f} [{p['p95_diff_low']:+.3f}, "
-                         f"{p['p95_diff_high']:+.3f}]")
-        diffs = "; paired p95 difference to " + row["best"] + ": " + ", ".join(parts)
+            parts.append(f"{label} p95 {p['p95_diff']:+.3f} [{p['p95_diff_low']:+.3f}, "
+                         f"{p['p95_diff_high']:+.3f}], mean {p['mean_diff']:+.3f} "
+                         f"[{p['mean_diff_low']:+.3f}, {p['mean_diff_high']:+.3f}]")
+        diffs = "; paired differences to " + row["best"] + ": " + "; ".join(parts)
     return f"tied: {', '.join([row['best']] + tied)} — {row['best']} {stat}{diffs}"
 
 

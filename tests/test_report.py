@@ -187,7 +187,7 @@ def test_equal_estimators_are_reported_tied_not_alike():
     for r in recs:
         for role in ("online", "offline"):
             assert not r[role]["settled"] and r[role]["text"].startswith("tied: ")
-            assert "paired p95 difference to" in r[role]["text"]
+            assert "paired differences to" in r[role]["text"] and ", mean " in r[role]["text"]
         assert "alike" not in r["limit"] and "differ" not in r["limit"]
 
 

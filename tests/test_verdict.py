@@ -161,7 +161,8 @@ def test_tied_sentence_names_the_group_and_the_intervals():
     a = rng.gamma(3.0, 0.03, 30)
     v, p = verdict.verdicts(_scores({"a": a, "b": a + rng.normal(0, 0.02, 30)}), entropy=7)
     text = verdict.sentence(v.iloc[0], p)
-    assert text.startswith("tied: ") and "paired p95 difference to" in text
+    assert text.startswith("tied: ") and "; paired differences to " in text and " p95 +" in text
+    assert ", mean " in text
     assert "–∞" in text  # 30 draws do not bound a p95 from above
 
 
