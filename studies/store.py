@@ -17,8 +17,8 @@
 * ``stops``: per (speed, level) cell of an ``--until-settled`` run, how many
   random draws it got and why it stopped (:meth:`Store.write_stops`).
 
-Columns added to :data:`SCORE_COLUMNS` after a store was written (the oracle
-twin's :data:`OPTIONAL_COLUMNS`) read as NaN from that store, and a resume
+Columns added to :data:`SCORE_COLUMNS` after a store was written
+(:data:`OPTIONAL_COLUMNS`) read as NaN from that store, and a resume
 adds them to its table, so old stores stay readable and resumable.
 
 Everything a task produced is written in one transaction together with its
@@ -54,10 +54,10 @@ SCORE_COLUMNS = KEY_COLUMNS + [
     "est_mean_N", "est_std_N", "est_stat_max_N", "est_stat_min_N", "est_max_N", "est_min_N",
     "est_kurtosis", "task_key", "wall_s",
 ]
-#: Oracle-twin scores (the estimator re-designed on the drawn true pantograph): same
-#: meaning as ``nrmse_dyn``, ``mean_err_N``, ``std_err_pct``; NaN where a row has none.
-OPTIONAL_COLUMNS = ["nrmse_dyn_twin", "mean_err_N_twin", "std_err_pct_twin"]
-SCORE_COLUMNS += OPTIONAL_COLUMNS
+#: Columns added after stores were first written: the coverage after convergence and the
+#: oracle-twin scores (the estimator re-designed on the drawn true pantograph; same meaning
+#: as ``nrmse_dyn``, ``mean_err_N``, ``std_err_pct``). NULL where a row has none.
+OPTIONAL_COLUMNS = ["coverage95_conv", "nrmse_dyn_twin", "mean_err_N_twin", "std_err_pct_twin"]
 #: Columns of the stops table.
 STOP_COLUMNS = ["speed_kmh", "uncertainty_pct", "n_draws", "reason"]
 FAILURE_COLUMNS = ["task_key", "speed_kmh", "uncertainty_pct", "draw", "sensor_case", "label",
