@@ -10,7 +10,16 @@
 * ``failures``: one row per estimator label that raised or returned
   non-finite values in a task, with its message;
 * ``series_truth`` / ``series_estimate``: the example time series
-  (uncertainty 0, draw 0), arrays stored as ``.npy`` bytes.
+  (uncertainty 0, draw 0), arrays stored as ``.npy`` bytes;
+* ``examples_truth`` / ``examples_estimate``: the series of the report's
+  named draws (per level at the worst speed: the corner and the draw nearest
+  the median error, :meth:`Store.write_examples`);
+* ``stops``: per (speed, level) cell of an ``--until-settled`` run, how many
+  random draws it got and why it stopped (:meth:`Store.write_stops`).
+
+Columns added to :data:`SCORE_COLUMNS` after a store was written
+(:data:`OPTIONAL_COLUMNS`) read as NaN from that store, and a resume
+adds them to its table, so old stores stay readable and resumable.
 
 Everything a task produced is written in one transaction together with its
 ``tasks`` row, so a study killed at any moment (SIGKILL included) holds each
@@ -45,11 +54,18 @@ SCORE_COLUMNS = KEY_COLUMNS + [
     "est_mean_N", "est_std_N", "est_stat_max_N", "est_stat_min_N", "est_max_N", "est_min_N",
     "est_kurtosis", "task_key", "wall_s",
 ]
+#: Columns added after stores were first written: the coverage after convergence and the
+#: oracle-twin scores (the estimator re-designed on the drawn true pantograph; same meaning
+#: as ``nrmse_dyn``, ``mean_err_N``, ``std_err_pct``). NULL where a row has none.
+OPTIONAL_COLUMNS = ["coverage95_conv", "nrmse_dyn_twin", "mean_err_N_twin", "std_err_pct_twin"]
+#: Columns of the stops table.
+STOP_COLUMNS = ["speed_kmh", "uncertainty_pct", "n_draws", "reason"]
 FAILURE_COLUMNS = ["task_key", "speed_kmh", "uncertainty_pct", "draw", "sensor_case", "label",
                    "message"]
 _TYPES = {"speed_kmh": "REAL", "uncertainty_pct": "REAL", "draw": "INTEGER",
           "sensor_case": "TEXT", "label": "TEXT", "sensor_told": "INTEGER", "estimator": "TEXT",
-          "online": "INTEGER", "task_key": "TEXT", "message": "TEXT"}
+          "online": "INTEGER", "task_key": "TEXT", "message": "TEXT", "n_draws": "INTEGER",
+          "reason": "TEXT"}
 _BOOL = ("sensor_told", "online")
 
 
@@ -75,6 +91,16 @@ CREATE TABLE IF NOT EXISTS series_truth (speed_kmh REAL, sensor_case TEXT, dt RE
 CREATE TABLE IF NOT EXISTS series_estimate (speed_kmh REAL, sensor_case TEXT, label TEXT,
                                             estimate BLOB, variance BLOB,
                                             UNIQUE (speed_kmh, sensor_case, label));
+CREATE TABLE IF NOT EXISTS examples_truth (speed_kmh REAL, uncertainty_pct REAL, draw INTEGER,
+                                           name TEXT, sensor_case TEXT, dt REAL, t BLOB,
+                                           truth BLOB, in_window BLOB,
+                                           UNIQUE (speed_kmh, uncertainty_pct, draw, sensor_case));
+CREATE TABLE IF NOT EXISTS examples_estimate (speed_kmh REAL, uncertainty_pct REAL,
+                                              draw INTEGER, sensor_case TEXT, label TEXT,
+                                              estimate BLOB, variance BLOB,
+                                              UNIQUE (speed_kmh, uncertainty_pct, draw,
+                                                      sensor_case, label));
+CREATE TABLE IF NOT EXISTS stops ({_cols(STOP_COLUMNS)}, UNIQUE (speed_kmh, uncertainty_pct));
 """
 
 
@@ -124,6 +150,19 @@ class Store:
             self._con.execute("PRAGMA synchronous=NORMAL")
         return self._con
 
+    def _columns(self, table: str) -> list[str]:
+        return [r[1] for r in self._connect().execute(f"PRAGMA table_info({_q(table)})")]
+
+    def _upgrade(self) -> None:
+        """Add the tables and score columns a store written by older code lacks."""
+        con = self._connect()
+        with con:
+            con.executescript(_SCHEMA)
+            have = set(self._columns("scores"))
+            for c in SCORE_COLUMNS:
+                if c not in have:
+                    con.execute(f"ALTER TABLE scores ADD COLUMN {_q(c)} {_TYPES.get(c, 'REAL')}")
+
     def close(self) -> None:
         """Close the connection (reopened on the next call)."""
         if self._con is not None:
@@ -139,6 +178,10 @@ class Store:
             con.executescript(_SCHEMA)
         con.close()
         self.update_meta(meta)
+
+    def upgrade(self) -> None:
+        """Bring an existing store's schema up to this code's (resume of an older store)."""
+        self._upgrade()
 
     def check_same(self, config_hash_: str, study: str) -> None:
         """Refuse (InputError) if the stored study has another configuration."""
@@ -190,6 +233,46 @@ class Store:
             con.execute("INSERT INTO tasks VALUES (?, ?, ?, ?)",
                         (task_key, result.wall_s, len(result.rows), len(result.failures)))
 
+    def write_examples(self, uncertainty_pct: float, draw: int, name: str, result) -> None:
+        """Store the series of one named draw, in one transaction.
+
+        Parameters
+        ----------
+        uncertainty_pct : float
+            The draw's level.
+        draw : int
+            Its index (``-1`` the corner).
+        name : str
+            Why it is shown (e.g. ``"corner"``, ``"nearest the median"``).
+        result : studies.tasks.TaskResult
+            A one-draw task's result with its series (its score rows are not
+            stored again).
+        """
+        con = self._connect()
+        with con:
+            for s in result.series_truth:
+                con.execute("INSERT OR REPLACE INTO examples_truth VALUES (?, ?, ?, ?, ?, ?, ?, "
+                            "?, ?)", (s["speed_kmh"], uncertainty_pct, int(draw), name,
+                                      s["sensor_case"], s["dt"], _blob(s["t"]),
+                                      _blob(s["truth"]), _blob(s["in_window"])))
+            for s in result.series_estimate:
+                con.execute("INSERT OR REPLACE INTO examples_estimate VALUES (?, ?, ?, ?, ?, ?, "
+                            "?)", (s["speed_kmh"], uncertainty_pct, int(draw), s["sensor_case"],
+                                   s["label"], _blob(s["estimate"]), _blob(s["variance"])))
+
+    def write_stops(self, rows) -> None:
+        """Record, per (speed, level) cell, its random draws and why drawing stopped.
+
+        Parameters
+        ----------
+        rows : iterable of dict
+            Keys :data:`STOP_COLUMNS`; a cell already recorded is replaced.
+        """
+        con = self._connect()
+        with con:
+            con.executemany("INSERT OR REPLACE INTO stops VALUES (?, ?, ?, ?)",
+                            [_row(r, STOP_COLUMNS) for r in rows])
+
     # ---------------------------------------------------------------- reads
     def meta(self) -> dict:
         """The study's metadata (see the report contract), key -> value."""
@@ -208,13 +291,27 @@ class Store:
         """Failed (task, label) rows: :data:`FAILURE_COLUMNS`."""
         return self._frame("failures", FAILURE_COLUMNS)
 
-    def _frame(self, table: str, columns):
+    def stops(self):
+        """Per-cell draw counts and stop reasons of ``--until-settled`` runs (:data:`STOP_COLUMNS`).
+
+        Empty for a fixed-N study or a store written before the table existed.
+        """
+        if "stops" not in {r[0] for r in self._connect().execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table'")}:
+            import pandas as pd
+
+            return pd.DataFrame(columns=STOP_COLUMNS)
+        return self._frame("stops", STOP_COLUMNS, order=STOP_COLUMNS[:2])
+
+    def _frame(self, table: str, columns, order=KEY_COLUMNS):
         import pandas as pd
 
-        order = ", ".join(_q(c) for c in KEY_COLUMNS)
+        have = set(self._columns(table))
+        present = [c for c in columns if c in have]
         cur = self._connect().execute(
-            f"SELECT {', '.join(_q(c) for c in columns)} FROM {table} ORDER BY {order}")
-        df = pd.DataFrame(cur.fetchall(), columns=columns)
+            f"SELECT {', '.join(_q(c) for c in present)} FROM {table} "
+            f"ORDER BY {', '.join(_q(c) for c in order)}")
+        df = pd.DataFrame(cur.fetchall(), columns=present).reindex(columns=columns)
         for c in columns:
             kind = _TYPES.get(c, "REAL")
             if c in _BOOL:
@@ -245,10 +342,42 @@ class Store:
         return out
 
 
+    def example_keys(self) -> set[tuple]:
+        """(speed, level, draw) of the named draws whose series are stored."""
+        con = self._connect()
+        try:
+            return {tuple(r) for r in con.execute(
+                "SELECT DISTINCT speed_kmh, uncertainty_pct, draw FROM examples_truth")}
+        except sqlite3.OperationalError:  # a store from before the table existed
+            return set()
+
+    def examples(self) -> list[dict]:
+        """Series of the named draws: one dict per (speed, level, draw, case, label).
+
+        Keys those of :meth:`series` plus ``uncertainty_pct``, ``draw`` and
+        ``name``; empty for a store without them.
+        """
+        con = self._connect()
+        if "examples_truth" not in {r[0] for r in con.execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table'")}:
+            return []
+        truths = {r[:3] + (r[4],): r for r in con.execute("SELECT * FROM examples_truth")}
+        out = []
+        for speed, level, draw, case, label, est, var in con.execute(
+                "SELECT * FROM examples_estimate ORDER BY speed_kmh, uncertainty_pct, draw, "
+                "sensor_case, label"):
+            _, _, _, name, _, dt, t, truth, win = truths[(speed, level, draw, case)]
+            out.append({"speed_kmh": speed, "uncertainty_pct": level, "draw": draw, "name": name,
+                        "sensor_case": case, "label": label, "dt": dt, "t": _array(t),
+                        "truth": _array(truth), "estimate": _array(est),
+                        "variance": _array(var), "in_window": _array(win).astype(bool)})
+        return out
+
+
 def _row(r: dict, columns) -> tuple:
     out = []
     for c in columns:
-        v = r[c]
+        v = r.get(c) if c in OPTIONAL_COLUMNS else r[c]  # a missing optional one: NULL
         if isinstance(v, (bool, np.bool_)):
             v = int(v)
         elif isinstance(v, np.integer):

@@ -13,8 +13,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from studies import report
-from studies.report import findings, tables
+from studies import report, verdict
+from studies.report import findings, tables, twins
 from studies.report.spectra import transfer_magnitude
 
 LABELS = {"akf": True, "uio": True, "akf-rts": False, "gplfm": False}  # label -> online
@@ -22,10 +22,11 @@ METRICS = list(tables.WORSE)
 
 
 class FakeStore:
-    """The four read methods of ``studies.store.Store`` over prepared objects."""
+    """The read methods of ``studies.store.Store`` over prepared objects."""
 
-    def __init__(self, meta, scores, failures=None, series=()):
+    def __init__(self, meta, scores, failures=None, series=(), examples=()):
         self._meta, self._scores, self._series = meta, scores, list(series)
+        self._examples = list(examples)
         self._failures = failures if failures is not None else pd.DataFrame(
             columns=["task_key", "speed_kmh", "uncertainty_pct", "draw", "sensor_case",
                      "label", "message"])
@@ -41,6 +42,9 @@ class FakeStore:
 
     def series(self):
         return list(self._series)
+
+    def examples(self):
+        return list(self._examples)
 
 
 def meta(kind="robustness", labels=LABELS):
@@ -162,28 +166,35 @@ def test_summary_one_row_per_case_and_signal():
 
 # ---- recommendation --------------------------------------------------------------------
 
+def recommend(scores, lead_s=None, entropy=1234):
+    v, pairs = verdict.verdicts(scores, entropy)
+    return findings.recommend(scores, v, pairs, lead_s, entropy)
+
+
 def test_recommendation_picks_the_known_best():
     base = {"akf": 0.15, "uio": 0.05, "akf-rts": 0.30, "gplfm": 0.08}
-    recs = findings.recommend(robustness_scores(base=base))
+    recs = recommend(robustness_scores(base=base))
     assert [r["speed_kmh"] for r in recs] == [250.0, 300.0]
     for r in recs:
-        assert r["online"]["label"] == "uio" and r["offline"]["label"] == "gplfm"
-        assert r["online"]["p95"] < 0.05 + 0.10 + 0.006  # base + the floor at 10 % + noise
-        assert "estimators differ" in r["limit"]
+        assert r["online"]["best"] == "uio" and r["online"]["settled"]
+        assert r["offline"]["best"] == "gplfm" and r["offline"]["settled"]
+        assert r["online"]["text"].startswith("uio: p95 0.1")  # base + |δm/m| up to 0.10
+        assert "separated from every other online estimator" in r["online"]["text"]
 
 
-def test_all_alike_sentence_names_the_model_error():
-    base = dict.fromkeys(LABELS, 0.01)
-    recs = findings.recommend(robustness_scores(base=base))
+def test_equal_estimators_are_reported_tied_not_alike():
+    recs = recommend(robustness_scores(base=dict.fromkeys(LABELS, 0.01)))
     for r in recs:
-        assert "All 4 estimators score alike" in r["limit"]
-        assert "model error dominates: the head-mass floor 0.0" in r["limit"]
+        for role in ("online", "offline"):
+            assert not r[role]["settled"] and r[role]["text"].startswith("tied: ")
+            assert "paired differences to" in r[role]["text"] and ", mean " in r[role]["text"]
+        assert "alike" not in r["limit"] and "differ" not in r["limit"]
 
 
 def test_limit_without_model_error_names_the_band():
     scores = robustness_scores(base=dict.fromkeys(LABELS, 0.3), levels=(0.0, 1.0))
     scores["band_10_20_nrmse"] = 0.9
-    recs = findings.recommend(scores)
+    recs = recommend(scores)
     assert all("with the exact model" in r["limit"] and "10-20 Hz" in r["limit"]
                and "the sensor is the likely limit" in r["limit"] for r in recs)
 
@@ -197,7 +208,7 @@ def test_error_below_every_band_is_the_start_or_drift(conv, cause):
     for band in findings._BANDS:
         scores[band] = 0.05  # the bands hold at most (0.05 / 0.3)² ≈ 3 % of the error energy
     scores["convergence_s"] = conv
-    for r in findings.recommend(scores, lead_s=2.0):
+    for r in recommend(scores, lead_s=2.0):
         assert "akf: not the model (0." in r["limit"] and cause in r["limit"]
         assert "≥ 9" in r["limit"] and "below 0.5 Hz" in r["limit"]
 
@@ -206,8 +217,8 @@ def test_limit_names_the_sensor_when_the_cases_move_the_error():
     cases = [("default", True), ("noise=0.5", True)]
     scores = robustness_scores(base=dict.fromkeys(LABELS, 0.1), levels=(0.0,), cases=cases)
     scores.loc[scores["sensor_case"] == "noise=0.5", "nrmse_dyn"] *= 3
-    for r in findings.recommend(scores):
-        assert "score alike" in r["limit"] and "the sensor dominates" in r["limit"]
+    for r in recommend(scores):
+        assert "the sensor dominates" in r["limit"]
         assert "its p95 runs from 0.1" in r["limit"] and "(default) to" in r["limit"]
         assert "(noise=0.5)" in r["limit"]
 
@@ -288,13 +299,14 @@ def _check_pngs(html):
     return uris
 
 
-def test_export_writes_three_files_deterministically(tmp_path):
+def test_export_writes_every_file_deterministically(tmp_path):
     store = fake_store()
     a = report.export(tmp_path / "a", store)
     shuffled = FakeStore(meta(), store.scores().sample(frac=1.0, random_state=1),
                          series=series()[::-1])
     b = report.export(tmp_path / "b", shuffled)
-    assert set(a) == {"scores.csv", "summary.csv", "index.html"}
+    assert set(a) == {"scores.csv", "summary.csv", "verdict.csv", "verdict_pairs.csv",
+                      "summary.md", "index.html"}
     for key in a:
         assert a[key].read_bytes() == b[key].read_bytes(), key
     scores = pd.read_csv(a["scores.csv"])
@@ -306,12 +318,14 @@ def test_export_writes_three_files_deterministically(tmp_path):
 def test_page_sections_in_order_and_self_contained(tmp_path):
     html = report.export(tmp_path, fake_store())["index.html"].read_text("utf-8")
     ids = re.findall(r'<section id="([^"]+)"', html)
-    assert ids == ["recommendation", "ranking", "speed", "uncertainty", "head-mass", "series",
-                   "statistics", "transfer", "failures", "provenance"]
+    assert ids == ["recommendation", "ranking", "paired", "model-error", "speed", "uncertainty",
+                   "uncertainty-draws", "head-mass", "series", "statistics", "transfer",
+                   "failures", "provenance"]
     assert "<script" not in html.lower() and "<link" not in html.lower()
     assert not re.search(r'(src|href)="(?!data:|#)', html)
     assert "http://" not in html and "https://" not in html
-    assert len(_check_pngs(html)) == 6  # speed, uncertainty, head mass, 2 records, transfer
+    # critical difference, speed, uncertainty, head mass, 2 records, transfer
+    assert len(_check_pngs(html)) == 7
     assert "seed_entropy</dt><dd>1234" in html and "study robustness --quick" in html
     assert "Δf = 1.00 Hz (3 segments of 1.00 s)" in html
     assert "<p>None.</p>" in html  # no failed tasks
@@ -353,7 +367,8 @@ def test_sensors_study_shows_the_sensor_section_second(tmp_path):
     assert ids[:3] == ["recommendation", "sensors", "ranking"]
     assert "For a p95 dynamic NRMSE of 0.05 or less at every speed" in html
     assert "estimators told the sensor" in html
-    assert len(_check_pngs(html)) == 6  # sensor cases, speed, head mass, 2 records, transfer
+    # sensor cases, critical difference, speed, head mass, 2 records, transfer
+    assert len(_check_pngs(html)) == 7
     rows = re.findall(r'<th id="T_sensorcases_level0_row\d+"[^>]*>([^<]*)</th>', html)
     assert rows == ["aa=off", "declared≠real", "default", "rate=2000Hz"]
     assert "background-color: #000000" not in html  # no not-told declared≠real: blank cell
@@ -452,6 +467,110 @@ def test_tiny_real_study_exports_its_report(tmp_path):
     assert re.findall(r'<section id="([^"]+)"', html)[:2] == ["recommendation", "ranking"]
     assert "seed_entropy</dt><dd>5" in html
     _check_pngs(html)
+    # the engine kept the named draws' series: per level the typical draw, and the corner
+    kept = {(e["uncertainty_pct"], e["draw"], e["name"]) for e in
+            Store(out / "study.sqlite").examples()}
+    assert {(lv, n) for lv, _, n in kept} == {(0.0, "nearest the median"), (10.0, "corner"),
+                                              (10.0, "nearest the median")}
+    section = html[html.index('<section id="uncertainty-draws">'):]
+    assert "needs the named draws' series" not in section.split("</section>")[0]
     again = report.export(tmp_path / "again", Store(out / "study.sqlite"))
     for name, path in again.items():
         assert (out / name).read_bytes() == path.read_bytes(), name
+
+
+# ---- verdicts, bounds and the oracle twin on the page ----------------------------------
+
+def test_no_bound_sentence_when_the_scores_break_it(tmp_path):
+    """Errors below |δm/m| in many draws: nothing on the page may claim |δm/m| as a bound."""
+    scores = robustness_scores(base=dict.fromkeys(LABELS, 0.0), levels=(0.0, 20.0))
+    head = scores["head_mass_err_pct"].abs() / 100
+    scores["nrmse_dyn"] = np.where(scores["draw"] % 2 == 0, 0.3 * head, 2.0 * head) + 0.01
+    at20 = (scores["uncertainty_pct"] == 20.0) & (scores["draw"] >= 0)
+    assert (scores["nrmse_dyn"] < head)[at20].mean() > 0.3  # the "floor" broken in many draws
+    html = report.export(tmp_path, FakeStore(meta(), scores, series=series()))["index.html"]
+    text = re.sub(r"<[^>]+>", " ", html.read_text("utf-8")).lower()
+    for claim in ("floor", "whatever the estimator", "cannot beat", "can beat", "no estimator"):
+        assert claim not in text, claim
+    for hit in re.finditer(r"\bbound", text):
+        assert re.search(r"(not a|no|unbounded)\s*$", text[max(0, hit.start() - 12):hit.start()]) \
+            or text[hit.start() - 2:hit.start()] == "un", text[hit.start() - 60:hit.end() + 40]
+
+
+def test_page_never_names_alone_what_a_paired_difference_contradicts(tmp_path):
+    """akf has the lower p95, uio the significantly lower mean: neither may be named alone."""
+    scores = robustness_scores(levels=(20.0,), draws=200, speeds=(250.0,))
+    rng = np.random.default_rng(4)
+    on = scores["label"] == "akf"
+    scores.loc[on, "nrmse_dyn"] = 0.10 + rng.normal(0, 0.002, on.sum())
+    uio = scores["label"] == "uio"
+    tail = rng.uniform(size=uio.sum()) < 0.08  # p95 0.4, but mean about 0.078 < 0.10
+    scores.loc[uio, "nrmse_dyn"] = np.where(tail, 0.4, 0.05 + rng.normal(0, 0.002, uio.sum()))
+    out = report.export(tmp_path, FakeStore(meta(), scores))
+    v = pd.read_csv(out["verdict.csv"])
+    online = v[(v["role"] == "online") & (v["uncertainty_pct"] == 20.0)].iloc[0]
+    assert online["best"] == "akf" and online["tied_with"] == "uio"
+    html = out["index.html"].read_text("utf-8")
+    row = re.search(r"<tr><td>250 km/h</td><td>(.*?)</td>", html).group(1)
+    assert row.startswith('<span class="tied">tied</span> — tied: akf, uio')
+
+
+def test_verdict_csv_has_the_issue_columns_and_summary_md_quotes_it(tmp_path):
+    out = report.export(tmp_path, fake_store())
+    v = pd.read_csv(out["verdict.csv"])
+    assert list(v.columns) == ["speed_kmh", "uncertainty_pct", "sensor_case", "role", "best",
+                               "statistic", "value", "ci_low", "ci_high", "tied_with", "p_best",
+                               "n_draws"]
+    assert len(v) == 2 * 2 * 2  # speeds x levels x roles
+    assert (v["n_draws"] == 12).all() and v["ci_high"].isna().all()  # 12 draws: unbounded above
+    md = out["summary.md"].read_text("utf-8")
+    assert md.startswith("# What the test-robustness study concludes")
+    for _, r in v[v["uncertainty_pct"] == 10.0].iterrows():
+        assert f"| {r['speed_kmh']:g} | {r['role']} | " in md and r["best"] in md
+    assert "draws per cell" not in md.lower()  # fixed N: no stops section
+
+
+def test_model_error_share_from_the_twin_and_not_measured_without_it(tmp_path):
+    scores = robustness_scores(levels=(20.0,), draws=20)
+    html = report.export(tmp_path / "a", FakeStore(meta(), scores))["index.html"].read_text("utf-8")
+    assert "Oracle twin: not measured in this study" in html
+    assert html.count("not measured</td>") >= 2 * len(LABELS)
+    scores["nrmse_dyn_twin"] = scores["nrmse_dyn"] - 0.02
+    scores["std_err_pct"] = -0.5 * scores["head_mass_err_pct"] + 1.0
+    share = twins.model_error_share(scores[(scores["label"] == "akf")
+                                           & (scores["speed_kmh"] == 250.0)], entropy=1)
+    assert share["cost"] == pytest.approx(0.02) and share["cost_low"] == pytest.approx(0.02)
+    slope = twins.sigma_slope(scores[scores["label"] == "uio"])
+    assert slope["slope"] == pytest.approx(-0.5) and slope["high"] - slope["low"] < 1e-9
+    html = report.export(tmp_path / "b", FakeStore(meta(), scores))["index.html"].read_text("utf-8")
+    assert "not measured" not in html and "+0.020</td>" in html and "−0.50" not in html
+    assert "-0.50</td>" in html and "nominal − oracle twin" in html
+
+
+def test_uncertainty_figure_and_table_on_the_named_draws(tmp_path):
+    scores = robustness_scores(levels=(0.0, 10.0, 20.0), draws=7)
+    scores = scores[(scores["uncertainty_pct"] > 0) | (scores["draw"] >= 0)].copy()  # no 0 % corner
+    scores.loc[scores["speed_kmh"] == 300.0, "nrmse_dyn"] += 0.5  # 300 km/h is the worst
+    named = verdict.named_draws(scores)
+    assert named["speed_kmh"] == 300.0
+    names = [(lv, n) for lv, _, n in named["draws"]]
+    assert names == [(0.0, "nearest the median"), (10.0, "corner"), (10.0, "nearest the median"),
+                     (20.0, "corner"), (20.0, "nearest the median")]
+    per_draw = scores[(scores["speed_kmh"] == 300.0) & (scores["uncertainty_pct"] == 20.0)
+                      & (scores["draw"] >= 0)].groupby("draw")["nrmse_dyn"].median()
+    median_draw = [d for lv, d, n in named["draws"] if lv == 20.0 and n != "corner"][0]
+    gap = (per_draw - per_draw.median()).abs()
+    assert gap[median_draw] == gap.min()
+    examples = []
+    for lv, d, n in named["draws"]:
+        for e in series(speeds=(300.0,), seed=int(lv) + d + 5):
+            examples.append({**e, "uncertainty_pct": lv, "draw": d, "name": n})
+    store = FakeStore(meta(), scores, series=series(), examples=examples)
+    html = report.export(tmp_path, store)["index.html"].read_text("utf-8")
+    section = html[html.index('<section id="uncertainty-draws">'):
+                   html.index('<section id="head-mass">')]
+    assert len(_check_pngs(section)) == 4  # series and histograms, corner and median draw
+    assert "(300 km/h" in section
+    stats_rows = re.findall(r'<th id="T_named1_level2_row\d+"[^>]*>([^<]*)</th>', section)
+    assert stats_rows[:len(LABELS) + 1] == ["truth", *sorted(LABELS)]
+    assert 'id="T_levelstats"' in section
