@@ -21,6 +21,10 @@ module as ``studies.scoring``) and the tests.
 * :func:`coverage`: the share of window samples where the truth lies inside
   an estimator's own 95 % band; with ``after`` only after the variance has
   settled (:func:`variance_settled_time`: "coverage after convergence").
+* :func:`score_draw`: the errors, statistics and convergence of many
+  estimates of one truth at once (a study draw): the same numbers as the
+  one-estimate functions, with every signal filtered once and the filter
+  designs cached.
 
 Conventions (filter first, window second; population σ; Pearson kurtosis;
 odd end extension) are those of :mod:`plant.statistics`, whose docstring
@@ -28,6 +32,8 @@ states them once.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -38,17 +44,17 @@ from plant.statistics import (
     PAD_PERIODS,
     ZERO_SIGMA_RTOL,
     Statistics,
-    _band,
-    _dt,
-    _is_zero,
-    _moments,
-    _ratio,
-    _signal,
-    _window,
+    band_edges,
     bandpass,
+    is_zero,
     lowpass,
+    moments,
+    ratio,
+    sample_time,
+    signal_array,
     statistics,
     window_mask,
+    window_of,
 )
 
 __all__ = [
@@ -56,6 +62,7 @@ __all__ = [
     "CONVERGENCE_RMS_WINDOW_S", "CONVERGENCE_FACTOR", "COVERAGE_Z", "VARIANCE_SETTLED_RTOL",
     "Statistics", "bandpass", "lowpass", "statistics", "window_mask",
     "errors", "dynamic_nrmse", "convergence_time", "coverage", "variance_settled_time",
+    "DrawScores", "score_draw",
 ]
 
 #: Length of the moving-RMS window of :func:`convergence_time` (s).
@@ -70,8 +77,8 @@ VARIANCE_SETTLED_RTOL = 0.1
 
 
 def _pair(truth, estimate) -> tuple[np.ndarray, np.ndarray]:
-    truth = _signal("truth", truth)
-    estimate = _signal("estimate", estimate)
+    truth = signal_array("truth", truth)
+    estimate = signal_array("estimate", estimate)
     if truth.shape != estimate.shape:
         raise ValueError(
             f"truth and estimate must have the same shape, got {truth.shape} and {estimate.shape}"
@@ -79,13 +86,80 @@ def _pair(truth, estimate) -> tuple[np.ndarray, np.ndarray]:
     return truth, estimate
 
 
-def _filtered_pair(truth, estimate, dt, cutoff_hz) -> np.ndarray:
-    both = np.column_stack([truth, estimate])
-    return both if cutoff_hz is None else lowpass(both, dt, cutoff_hz)
+def _stack(truth, estimates) -> np.ndarray:
+    """Rows ``[truth, estimate_1, ..., estimate_k]`` as one C-contiguous (k + 1, n) array."""
+    truth = signal_array("truth", truth)
+    est = np.asarray(estimates, dtype=float)
+    if est.ndim != 2 or est.shape[1] != truth.size or est.shape[0] < 1:
+        raise ValueError(f"estimates must have shape (k >= 1, {truth.size}), got {est.shape}")
+    if not np.isfinite(est).all():
+        raise ValueError("estimates must be finite")
+    return np.vstack([truth[None, :], est])
+
+
+def _rows(x: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """The window of each row, C-contiguous: numpy then sums each row pairwise, as the 1-D signal.
+
+    ``x[:, mask]`` comes out in Fortran order, and a reduction along its rows
+    then adds sample by sample, which differs from the 1-D sum at 1e-13.
+    """
+    return np.ascontiguousarray(x[:, mask])
+
+
+def _lowpassed(rows: np.ndarray, dt: float, cutoff_hz) -> np.ndarray:
+    # every row is filtered on its own: a row gives the same numbers as the signal alone
+    return rows if cutoff_hz is None else lowpass(rows, dt, cutoff_hz, axis=-1)
 
 
 def _band_key(lo: float, hi: float) -> str:
     return f"band_{lo:g}_{hi:g}_nrmse"
+
+
+def _error_columns(lp: np.ndarray, raw: np.ndarray, mask: np.ndarray, dt: float,
+                   bands) -> dict[str, np.ndarray]:
+    """The :func:`errors` metrics of rows 1..k of ``lp`` against row 0, one array per key.
+
+    ``lp`` holds the low-passed truth and estimates as rows (whole record),
+    ``raw`` the same unfiltered (band errors). Each reduction runs along a
+    C-contiguous row, so it sums exactly as the 1-D signal would.
+    """
+    win = _rows(lp, mask)
+    t, e = win[0], win[1:]
+    mu_t, sd_t, _ = moments(t)
+    mu_e, sd_e, _ = moments(e)
+    diff = e - t
+    dyn = diff - diff.mean(axis=-1)[:, None]
+    rmse = np.sqrt(np.mean(diff * diff, axis=-1))
+    rmse_dyn = np.sqrt(np.mean(dyn * dyn, axis=-1))
+    cov = np.mean((t - mu_t) * (e - mu_e[:, None]), axis=-1)
+    st, se = float(np.abs(t).max()), np.abs(e).max(axis=-1)
+    undefined = is_zero(sd_t, st) | is_zero(sd_e, se)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        corr = np.where(undefined, np.nan, np.clip(cov / (sd_t * sd_e), -1.0, 1.0))
+    out = {
+        "rmse": rmse,
+        "nrmse": ratio(rmse, sd_t, st),
+        "rmse_dynamic": rmse_dyn,
+        "nrmse_dynamic": ratio(rmse_dyn, sd_t, st),
+        "mean_error": mu_e - mu_t,
+        "std_ratio": ratio(sd_e, sd_t, st),
+        "stat_max_error": (mu_e + 3 * sd_e) - (mu_t + 3 * sd_t),
+        "stat_min_error": (mu_e - 3 * sd_e) - (mu_t - 3 * sd_t),
+        "max_error": e.max(axis=-1) - t.max(),
+        "min_error": e.min(axis=-1) - t.min(),
+        "correlation": corr,
+    }
+    scale_raw = float(np.abs(raw[0]).max())
+    for lo, hi in bands:
+        bp = _rows(bandpass(raw, dt, (lo, hi), axis=-1), mask)
+        d = bp[1:] - bp[0]
+        out[_band_key(lo, hi)] = ratio(np.sqrt(np.mean(d * d, axis=-1)),
+                                       float(np.sqrt(np.mean(bp[0] ** 2))), scale_raw)
+    return out
+
+
+def _rows_of(columns: dict[str, np.ndarray], k: int) -> list[dict[str, float]]:
+    return [{key: float(col[i]) for key, col in columns.items()} for i in range(k)]
 
 
 def errors(truth, estimate, dt, window=None, cutoff_hz: float | None = DEFAULT_CUTOFF_HZ,
@@ -112,7 +186,8 @@ def errors(truth, estimate, dt, window=None, cutoff_hz: float | None = DEFAULT_C
                         windowed; RMS of the difference / RMS of the truth band
 
     Note rmse² = mean_error² + rmse_dynamic². Ratios with a zero denominator
-    are ``nan``.
+    are ``nan``. Many estimates of one truth are scored faster, and to the
+    same numbers, by :func:`score_draw`.
 
     Parameters
     ----------
@@ -131,43 +206,13 @@ def errors(truth, estimate, dt, window=None, cutoff_hz: float | None = DEFAULT_C
     -------
     dict of str to float
     """
-    dt = _dt(dt)
+    dt = sample_time(dt)
     truth, estimate = _pair(truth, estimate)
-    mask = _window(window, truth.size)
-    band_list = [_band(b, dt) for b in bands]
-    both = _filtered_pair(truth, estimate, dt, cutoff_hz)
-    t, e = both[mask, 0], both[mask, 1]
-    mu_t, sd_t, _ = _moments(t)
-    mu_e, sd_e, _ = _moments(e)
-    diff = e - t
-    dyn = diff - diff.mean()
-    rmse = float(np.sqrt(np.mean(diff * diff)))
-    rmse_dyn = float(np.sqrt(np.mean(dyn * dyn)))
-    cov = float(np.mean((t - mu_t) * (e - mu_e)))
-    st, se = float(np.abs(t).max()), float(np.abs(e).max())
-    out = {
-        "rmse": rmse,
-        "nrmse": _ratio(rmse, sd_t, st),
-        "rmse_dynamic": rmse_dyn,
-        "nrmse_dynamic": _ratio(rmse_dyn, sd_t, st),
-        "mean_error": mu_e - mu_t,
-        "std_ratio": _ratio(sd_e, sd_t, st),
-        "stat_max_error": (mu_e + 3 * sd_e) - (mu_t + 3 * sd_t),
-        "stat_min_error": (mu_e - 3 * sd_e) - (mu_t - 3 * sd_t),
-        "max_error": float(e.max() - t.max()),
-        "min_error": float(e.min() - t.min()),
-        "correlation": (float("nan") if _is_zero(sd_t, st) or _is_zero(sd_e, se)
-                        else float(np.clip(cov / (sd_t * sd_e), -1.0, 1.0))),
-    }
-    raw = np.column_stack([truth, estimate])
-    scale_raw = float(np.abs(truth).max())
-    for lo, hi in band_list:
-        bp = bandpass(raw, dt, (lo, hi))[mask]
-        d = bp[:, 1] - bp[:, 0]
-        out[_band_key(lo, hi)] = _ratio(
-            float(np.sqrt(np.mean(d * d))), float(np.sqrt(np.mean(bp[:, 0] ** 2))), scale_raw
-        )
-    return out
+    mask = window_of(window, truth.size)
+    band_list = [band_edges(b, dt) for b in bands]
+    raw = np.vstack([truth, estimate])
+    return _rows_of(_error_columns(_lowpassed(raw, dt, cutoff_hz), raw, mask, dt, band_list),
+                    1)[0]
 
 
 def dynamic_nrmse(truth, estimate, dt, *, window=None,
@@ -197,14 +242,14 @@ def dynamic_nrmse(truth, estimate, dt, *, window=None,
     float
         ``nan`` if the truth is constant over the window.
     """
-    dt = _dt(dt)
+    dt = sample_time(dt)
     truth, estimate = _pair(truth, estimate)
-    mask = _window(window, truth.size)
-    both = _filtered_pair(truth, estimate, dt, cutoff_hz)
-    t, e = both[mask, 0], both[mask, 1]
-    _, sd_t, _ = _moments(t)
+    mask = window_of(window, truth.size)
+    both = _lowpassed(np.vstack([truth, estimate]), dt, cutoff_hz)
+    t, e = both[0, mask], both[1, mask]
+    _, sd_t, _ = moments(t)
     d = (e - e.mean()) - (t - t.mean())
-    return _ratio(float(np.sqrt(np.mean(d * d))), sd_t, float(np.abs(t).max()))
+    return ratio(float(np.sqrt(np.mean(d * d))), sd_t, float(np.abs(t).max()))
 
 
 def convergence_time(truth, estimate, dt, window, *,
@@ -253,30 +298,134 @@ def convergence_time(truth, estimate, dt, window, *,
         window ends (cannot happen for a window longer than ``rms_window_s``
         unless the error grows at its end); 0.0 for an exact estimate.
     """
-    dt = _dt(dt)
+    dt = sample_time(dt)
     truth, estimate = _pair(truth, estimate)
-    mask = _window(window, truth.size)
+    mask = window_of(window, truth.size)
+    _check_convergence_args(rms_window_s, factor)
+    both = _lowpassed(np.vstack([truth, estimate]), dt, cutoff_hz)
+    return float(_convergence_times(both, mask, dt, rms_window_s, factor)[0])
+
+
+def _check_convergence_args(rms_window_s: float, factor: float) -> None:
     if not rms_window_s > 0 or not factor >= 1:
         raise ValueError(f"need rms_window_s > 0 and factor >= 1, got {rms_window_s!r}, "
                          f"{factor!r}")
-    both = _filtered_pair(truth, estimate, dt, cutoff_hz)
-    err = both[:, 1] - both[:, 0]
-    ref = float(np.sqrt(np.mean(err[mask] ** 2)))
-    if _is_zero(ref, float(np.abs(both[:, 0]).max())):
-        return 0.0
+
+
+def _convergence_times(lp: np.ndarray, mask: np.ndarray, dt: float, rms_window_s: float,
+                       factor: float) -> np.ndarray:
+    """:func:`convergence_time` of rows 1..k of the low-passed ``lp`` against row 0."""
+    err = lp[1:] - lp[0]
+    ref = np.sqrt(np.mean(_rows(err, mask) ** 2, axis=-1))
+    settled = is_zero(ref, float(np.abs(lp[0]).max()))
     w = max(1, int(round(rms_window_s / dt)))
     last = int(np.flatnonzero(mask)[-1]) + 1  # one past the window's last sample
-    if last < w:
+    if last < w and not settled.all():
         raise ValueError(f"window ends after {last} samples, shorter than the "
                          f"{rms_window_s:g} s moving RMS")
-    csum = np.concatenate([[0.0], np.cumsum(err[:last] ** 2)])
-    rms = np.sqrt(np.maximum(csum[w:] - csum[:-w], 0.0) / w)  # rms[j]: samples j..j+w-1
-    bad = np.flatnonzero(rms > factor * ref)
-    if bad.size == 0:
-        return 0.0
-    if bad[-1] == rms.size - 1:
-        return float("inf")
-    return float((bad[-1] + 1) * dt)
+    out = np.zeros(err.shape[0])
+    if last < w:
+        return out
+    sq = err[:, :last] ** 2
+    csum = np.concatenate([np.zeros((err.shape[0], 1)), np.cumsum(sq, axis=-1)], axis=-1)
+    rms = np.sqrt(np.maximum(csum[:, w:] - csum[:, :-w], 0.0) / w)  # rms[:, j]: j..j+w-1
+    bad = rms > factor * ref[:, None]
+    last_bad = rms.shape[1] - 1 - np.argmax(bad[:, ::-1], axis=-1)
+    out = np.where(last_bad == rms.shape[1] - 1, np.inf, (last_bad + 1) * dt)
+    return np.where(settled | ~bad.any(axis=-1), 0.0, out)
+
+
+@dataclass(frozen=True)
+class DrawScores:
+    """Scores of ``k`` estimates of one truth (:func:`score_draw`), in the order given.
+
+    Attributes
+    ----------
+    truth : Statistics
+        EN 50317 statistics of the truth.
+    errors : list of dict
+        Per estimate, the :func:`errors` metrics.
+    statistics : list of Statistics
+        Per estimate, its :func:`statistics` (loss of contact of the
+        unfiltered estimate).
+    convergence_s : list of float
+        Per estimate, its :func:`convergence_time`.
+    """
+
+    truth: Statistics
+    errors: list
+    statistics: list
+    convergence_s: list
+
+
+def _statistics_rows(lp_win: np.ndarray, raw_win: np.ndarray) -> list[Statistics]:
+    mu, sigma, kurt = moments(lp_win)
+    hi, lo = lp_win.max(axis=-1), lp_win.min(axis=-1)
+    loss = 100.0 * np.mean(raw_win <= 0.0, axis=-1)
+    return [Statistics(mean=float(mu[i]), std=float(sigma[i]),
+                       stat_max=float(mu[i] + 3 * sigma[i]), stat_min=float(mu[i] - 3 * sigma[i]),
+                       max=float(hi[i]), min=float(lo[i]), kurtosis=float(kurt[i]),
+                       loss_of_contact_pct=float(loss[i]))
+            for i in range(lp_win.shape[0])]
+
+
+def score_draw(truth, estimates, dt, window=None, *,
+               cutoff_hz: float | None = DEFAULT_CUTOFF_HZ, bands=DEFAULT_BANDS,
+               rms_window_s: float = CONVERGENCE_RMS_WINDOW_S,
+               factor: float = CONVERGENCE_FACTOR) -> DrawScores:
+    """Score every estimate of one truth at once: errors, statistics, convergence.
+
+    The same numbers as :func:`errors`, :func:`statistics` and
+    :func:`convergence_time` called per estimate (to round-off: each row is
+    filtered and reduced on its own, ``tests/test_scoring.py`` checks 1e-12),
+    at a fraction of the cost: the truth and all estimates are low-passed in
+    one ``sosfiltfilt`` call and band-passed in one call per band (the
+    designs are cached, :func:`plant.statistics.lowpass_sos`), each estimate
+    is low-passed once for all three figures, and the statistics are
+    reductions over a (k, n) array.
+
+    Parameters
+    ----------
+    truth : array_like, shape (n,)
+        True contact force (N).
+    estimates : array_like, shape (k, n)
+        The estimates, one per row, finite.
+    dt : float
+        Sample time (s).
+    window : None, slice or ndarray of bool, optional
+        The report window, applied after filtering.
+    cutoff_hz : float or None
+        Low-pass cutoff (Hz); ``None``: unfiltered.
+    bands : sequence of (lo, hi)
+        Frequency bands (Hz) of the per-band errors.
+    rms_window_s, factor : float
+        As :func:`convergence_time`.
+
+    Returns
+    -------
+    DrawScores
+
+    Raises
+    ------
+    ValueError
+        As the per-estimate functions do; for non-finite estimates or a
+        shape other than ``(k, n)``.
+    """
+    dt = sample_time(dt)
+    raw = _stack(truth, estimates)
+    mask = window_of(window, raw.shape[1])
+    band_list = [band_edges(b, dt) for b in bands]
+    _check_convergence_args(rms_window_s, factor)
+    lp = _lowpassed(raw, dt, cutoff_hz)
+    stats = _statistics_rows(_rows(lp, mask), _rows(raw, mask))
+    k = raw.shape[0] - 1
+    return DrawScores(
+        truth=stats[0],
+        errors=_rows_of(_error_columns(lp, raw, mask, dt, band_list), k),
+        statistics=stats[1:],
+        convergence_s=[float(v) for v in _convergence_times(lp, mask, dt, rms_window_s,
+                                                            factor)],
+    )
 
 
 def variance_settled_time(variance, dt, window=None, *,
@@ -318,9 +467,9 @@ def variance_settled_time(variance, dt, window=None, *,
     float
         Time of the first settled window sample (s from the record's start).
     """
-    dt = _dt(dt)
-    var = _signal("variance", variance)
-    mask = _window(window, var.size)
+    dt = sample_time(dt)
+    var = signal_array("variance", variance)
+    mask = window_of(window, var.size)
     if not rtol >= 0:
         raise ValueError(f"rtol must be >= 0, got {rtol!r}")
     settled = mask & (var <= (1.0 + rtol) * var[mask].min())
@@ -368,19 +517,19 @@ def coverage(truth, estimate, variance, window=None, *, z: float = COVERAGE_Z,
         Fraction in [0, 1]; NaN when ``after`` leaves no window sample.
     """
     truth, estimate = _pair(truth, estimate)
-    var = _signal("variance", variance)
+    var = signal_array("variance", variance)
     if var.shape != truth.shape:
         raise ValueError(f"variance must have shape {truth.shape}, got {var.shape}")
     if (var < 0).any():
         raise ValueError(f"variance must be >= 0, got {var[var < 0][0]!r} "
                          f"at sample {int(np.flatnonzero(var < 0)[0])}")
-    mask = _window(window, truth.size)
+    mask = window_of(window, truth.size)
     if after is not None:
         if dt is None:
             raise ValueError("coverage(after=...) needs dt")
         if np.isnan(after):
             raise ValueError("after must be a time in s, got nan")
-        mask = mask & (np.arange(truth.size) * _dt(dt) >= after - 1e-9 * _dt(dt))
+        mask = mask & (np.arange(truth.size) * sample_time(dt) >= after - 1e-9 * sample_time(dt))
         if not mask.any():
             return float("nan")
     inside = np.abs(estimate - truth) <= z * np.sqrt(var)

@@ -42,6 +42,7 @@ Conventions (used by every function here)
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy import signal
@@ -61,14 +62,49 @@ ZERO_SIGMA_RTOL = 1e-10
 
 
 # ----------------------------------------------------------------- helpers
-def _dt(dt) -> float:
+# Public: estimators.scoring validates and reduces its signals with the same rules.
+def sample_time(dt) -> float:
+    """Check a sample time and return it as a float.
+
+    Parameters
+    ----------
+    dt : float
+        Sample time (s), finite and > 0.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        If ``dt`` is not a positive finite scalar.
+    """
     arr = check.positive_array("dt", dt)
     if arr.ndim != 0:
         raise ValueError(f"dt must be a scalar, got {dt!r}")
     return float(arr)
 
 
-def _signal(name: str, x) -> np.ndarray:
+def signal_array(name: str, x) -> np.ndarray:
+    """Check a 1-D finite signal of at least 2 samples and return it as a float array.
+
+    Parameters
+    ----------
+    name : str
+        Its name in the error message.
+    x : array_like, shape (n,)
+        The signal.
+
+    Returns
+    -------
+    ndarray of float, shape (n,)
+
+    Raises
+    ------
+    ValueError
+        If ``x`` is not finite, not 1-D or shorter than 2 samples.
+    """
     arr = check.finite_array(name, x)
     if arr.ndim != 1:
         raise ValueError(f"{name} must be 1-D, got shape {arr.shape}")
@@ -77,8 +113,9 @@ def _signal(name: str, x) -> np.ndarray:
     return arr
 
 
-def _filtfilt(sos: np.ndarray, x: np.ndarray, what: str, f_low: float, dt: float) -> np.ndarray:
-    """Apply ``sosfiltfilt`` with an odd extension of PAD_PERIODS periods of ``f_low``.
+def _filtfilt(sos: np.ndarray, x: np.ndarray, what: str, f_low: float, dt: float,
+              axis: int = 0) -> np.ndarray:
+    """Apply ``sosfiltfilt`` along ``axis``, odd extension of PAD_PERIODS periods of ``f_low``.
 
     scipy's default extension (3 × 2 × sections + 3 samples) is too short for
     a low band edge: the start-up transient of the filter then lands in the
@@ -89,15 +126,33 @@ def _filtfilt(sos: np.ndarray, x: np.ndarray, what: str, f_low: float, dt: float
     ntaps = 2 * len(sos) + 1
     ntaps -= min((sos[:, 2] == 0).sum(), (sos[:, 5] == 0).sum())
     minimum = 3 * ntaps  # scipy's default pad length
-    n = x.shape[0]
+    n = x.shape[axis]
     if n <= minimum:
         raise ValueError(f"signal too short for the {what}: {n} samples, need > {minimum}")
     padlen = min(n - 1, max(minimum, int(np.ceil(PAD_PERIODS / (f_low * dt)))))
-    return signal.sosfiltfilt(sos, x, axis=0, padlen=padlen)
+    return signal.sosfiltfilt(sos, x, axis=axis, padlen=padlen)
 
 
-def _window(window, n: int) -> np.ndarray:
-    """Boolean mask of length ``n`` from None, a boolean mask or a slice."""
+def window_of(window, n: int) -> np.ndarray:
+    """Boolean mask of length ``n`` from None (all), a boolean mask or a slice.
+
+    Parameters
+    ----------
+    window : None, slice or ndarray of bool
+        The samples to keep.
+    n : int
+        Length of the record.
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+
+    Raises
+    ------
+    ValueError
+        If ``window`` is a mask of another shape or dtype, or selects fewer
+        than 2 samples.
+    """
     if window is None:
         mask = np.ones(n, dtype=bool)
     elif isinstance(window, slice):
@@ -116,22 +171,93 @@ def _window(window, n: int) -> np.ndarray:
     return mask
 
 
-def _is_zero(value: float, scale: float) -> bool:
-    """Whether a σ (or RMS) ``value`` is zero relative to the peak magnitude ``scale``."""
-    return not value > ZERO_SIGMA_RTOL * scale
+def is_zero(value, scale):
+    """Whether a σ (or RMS) ``value`` is zero relative to the peak magnitude ``scale``.
+
+    Parameters
+    ----------
+    value, scale : float or ndarray
+        The σ or RMS, and the peak magnitude of the signal it belongs to
+        (same units); arrays broadcast.
+
+    Returns
+    -------
+    bool or ndarray of bool
+        ``not value > ZERO_SIGMA_RTOL * scale`` (NaN counts as zero).
+    """
+    zero = ~(np.asarray(value) > ZERO_SIGMA_RTOL * np.asarray(scale))
+    return bool(zero) if zero.ndim == 0 else zero
 
 
-def _ratio(num: float, den: float, scale: float) -> float:
-    """Return ``num / den``, or nan if ``den`` is zero relative to ``scale``.
+def ratio(num, den, scale):
+    """Return ``num / den``, or nan where ``den`` is zero relative to ``scale``.
 
     ``den`` is a σ or an RMS, in the units of ``scale``; zero means round-off.
-    Never pass a power of a σ as ``den``: test the σ itself (see :func:`_moments`).
+    Never pass a power of a σ as ``den``: test the σ itself (see :func:`moments`).
+
+    Parameters
+    ----------
+    num, den, scale : float or ndarray
+        Numerator, denominator (a σ or an RMS) and the peak magnitude that
+        says what zero is; arrays broadcast (element-wise ratios).
+
+    Returns
+    -------
+    float or ndarray of float
     """
-    return float("nan") if _is_zero(den, scale) else float(num / den)
+    num, den = np.asarray(num, dtype=float), np.asarray(den, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(is_zero(den, scale), np.nan, num / den)
+    return float(out) if out.ndim == 0 else out
 
 
 # ----------------------------------------------------------------- filters
-def lowpass(x, dt, cutoff_hz: float = DEFAULT_CUTOFF_HZ) -> np.ndarray:
+def lowpass_sos(dt: float, cutoff_hz: float) -> np.ndarray:
+    """Second-order sections of the low-pass of :func:`lowpass`, designed once per (dt, cutoff).
+
+    A study scores thousands of records at the same rate: designing the same
+    Butterworth filter on every call cost about half of the scoring time.
+
+    Parameters
+    ----------
+    dt : float
+        Sample time (s).
+    cutoff_hz : float
+        Cutoff (Hz), below the Nyquist rate ``0.5 / dt``.
+
+    Returns
+    -------
+    ndarray, shape (2, 6)
+        A copy of the cached design (scipy's filters need a writable array).
+    """
+    return _butter(float(dt), (float(cutoff_hz),), "lowpass").copy()
+
+
+def bandpass_sos(dt: float, lo: float, hi: float) -> np.ndarray:
+    """Second-order sections of the band-pass of :func:`bandpass`, designed once per band.
+
+    Parameters
+    ----------
+    dt : float
+        Sample time (s).
+    lo, hi : float
+        Band edges (Hz), ``0 < lo < hi < 0.5 / dt``.
+
+    Returns
+    -------
+    ndarray, shape (4, 6)
+        A copy of the cached design (scipy's filters need a writable array).
+    """
+    return _butter(float(dt), (float(lo), float(hi)), "bandpass").copy()
+
+
+@lru_cache(maxsize=64)
+def _butter(dt: float, edges: tuple, btype: str) -> np.ndarray:
+    wn = edges[0] if len(edges) == 1 else list(edges)
+    return signal.butter(FILTER_ORDER, wn, btype=btype, fs=1.0 / dt, output="sos")
+
+
+def lowpass(x, dt, cutoff_hz: float = DEFAULT_CUTOFF_HZ, *, axis: int = 0) -> np.ndarray:
     """Zero-phase low-pass filter (EN 50317 0-20 Hz evaluation band).
 
     Butterworth of order 4 designed at ``cutoff_hz`` and applied forward and
@@ -141,18 +267,20 @@ def lowpass(x, dt, cutoff_hz: float = DEFAULT_CUTOFF_HZ) -> np.ndarray:
     Parameters
     ----------
     x : array_like, shape (n,) or (n, k)
-        Signal(s), filtered along axis 0.
+        Signal(s), filtered along ``axis``.
     dt : float
         Sample time (s).
     cutoff_hz : float
         Cutoff (Hz) of each pass, below the Nyquist rate ``0.5 / dt``.
+    axis : int
+        Time axis of ``x`` (0; -1 for signals stacked as rows).
 
     Returns
     -------
     ndarray
         Filtered signal, same shape as ``x``.
     """
-    dt = _dt(dt)
+    dt = sample_time(dt)
     x = check.finite_array("x", x)
     if x.ndim not in (1, 2):
         raise ValueError(f"x must be 1-D or 2-D, got shape {x.shape}")
@@ -160,31 +288,54 @@ def lowpass(x, dt, cutoff_hz: float = DEFAULT_CUTOFF_HZ) -> np.ndarray:
     nyq = 0.5 / dt
     if fc >= nyq:
         raise ValueError(f"cutoff_hz must be below the Nyquist rate {nyq:g} Hz, got {fc!r}")
-    sos = signal.butter(FILTER_ORDER, fc, fs=1.0 / dt, output="sos")
-    return _filtfilt(sos, x, f"{fc:g} Hz low-pass", fc, dt)
+    return _filtfilt(lowpass_sos(dt, fc), x, f"{fc:g} Hz low-pass", fc, dt, axis)
 
 
-def bandpass(x, dt, band: tuple[float, float]) -> np.ndarray:
+def bandpass(x, dt, band: tuple[float, float], *, axis: int = 0) -> np.ndarray:
     """Zero-phase band-pass: Butterworth order 4 per edge, forward and backward.
 
     Parameters
     ----------
     x : array_like, shape (n,) or (n, k)
-        Signal(s), filtered along axis 0.
+        Signal(s), filtered along ``axis``.
     dt : float
         Sample time (s).
     band : (float, float)
         Lower and upper edge (Hz), ``0 < lo < hi < 0.5 / dt``; each edge is
         -6 dB after the two passes.
+    axis : int
+        Time axis of ``x`` (0; -1 for signals stacked as rows).
+
+    Returns
+    -------
+    ndarray
+        Filtered signal, same shape as ``x``.
     """
-    dt = _dt(dt)
+    dt = sample_time(dt)
     x = check.finite_array("x", x)
-    lo, hi = _band(band, dt)
-    sos = signal.butter(FILTER_ORDER, [lo, hi], btype="band", fs=1.0 / dt, output="sos")
-    return _filtfilt(sos, x, f"{lo:g}-{hi:g} Hz band-pass", lo, dt)
+    lo, hi = band_edges(band, dt)
+    return _filtfilt(bandpass_sos(dt, lo, hi), x, f"{lo:g}-{hi:g} Hz band-pass", lo, dt, axis)
 
 
-def _band(band, dt: float) -> tuple[float, float]:
+def band_edges(band, dt: float) -> tuple[float, float]:
+    """Check a frequency band against the Nyquist rate and return its edges as floats.
+
+    Parameters
+    ----------
+    band : (float, float)
+        Lower and upper edge (Hz).
+    dt : float
+        Sample time (s).
+
+    Returns
+    -------
+    (float, float)
+
+    Raises
+    ------
+    ValueError
+        Unless ``0 < lo < hi < 0.5 / dt``.
+    """
     try:
         lo, hi = (float(v) for v in band)
     except (TypeError, ValueError):
@@ -219,7 +370,7 @@ def window_mask(n: int, dt: float, *, start: float | None = None, stop: float | 
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n must be a positive integer, got {n!r}")
-    dt = _dt(dt)
+    dt = sample_time(dt)
     t0 = float(check.finite_array("t0", t0))
     t = t0 + dt * np.arange(n)
     eps = 1e-9 * dt
@@ -266,13 +417,29 @@ class Statistics:
         return asdict(self)
 
 
-def _moments(x: np.ndarray) -> tuple[float, float, float]:
-    mu = float(x.mean())
-    d = x - mu
-    sigma = float(np.sqrt(np.mean(d * d)))
-    scale = float(np.abs(x).max())
+def moments(x: np.ndarray):
+    """Mean, population σ and Pearson kurtosis along the last axis.
+
+    Parameters
+    ----------
+    x : ndarray, shape (m,) or (k, m)
+        One signal, or ``k`` signals as rows (each reduced on its own; a
+        C-contiguous row is summed exactly as the 1-D signal would be).
+
+    Returns
+    -------
+    mean, sigma, kurtosis : float, or ndarray of shape (k,)
+        Kurtosis is ``nan`` where σ is zero relative to the signal's peak.
+    """
+    mu = x.mean(axis=-1)
+    d = x - mu[..., None]
+    sigma = np.sqrt(np.mean(d * d, axis=-1))
+    scale = np.abs(x).max(axis=-1)
     # test σ itself: σ⁴ against ZERO_SIGMA_RTOL·peak⁴ would call any σ < 3e-3·peak zero
-    kurt = float("nan") if _is_zero(sigma, scale) else float(np.mean(d**4)) / sigma**4
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kurt = np.where(is_zero(sigma, scale), np.nan, np.mean(d**4, axis=-1) / sigma**4)
+    if x.ndim == 1:
+        return float(mu), float(sigma), float(kurt)
     return mu, sigma, kurt
 
 
@@ -296,12 +463,12 @@ def statistics(force, dt, window=None, cutoff_hz: float | None = DEFAULT_CUTOFF_
     -------
     Statistics
     """
-    dt = _dt(dt)
-    raw = _signal("force", force)
-    mask = _window(window, raw.size)
+    dt = sample_time(dt)
+    raw = signal_array("force", force)
+    mask = window_of(window, raw.size)
     filt = raw if cutoff_hz is None else lowpass(raw, dt, cutoff_hz)
     x = filt[mask]
-    mu, sigma, kurt = _moments(x)
+    mu, sigma, kurt = moments(x)
     return Statistics(
         mean=mu,
         std=sigma,

@@ -18,8 +18,10 @@ For each draw of the batch:
 4. For each sensor case, :func:`plant.drive.measure` with a fresh generator
    from the same noise child (common random numbers: every case and every
    estimator of a draw sees the same draw, start and noise sequence), then
-   every estimator's ``estimate(acc, F0 prior)`` scored over the report
-   window after the 20 Hz low-pass (:mod:`estimators.scoring`).
+   every estimator's ``estimate(acc, F0 prior)``; then all estimates of the
+   case scored at once over the report window after the 20 Hz low-pass
+   (:func:`estimators.scoring.score_draw`: the truth filtered once, the
+   estimates filtered as one array).
 5. The oracle twin: the same fitted estimator re-designed on the drawn true
    pantograph (``fitted.with_model(truth)``: same learned hyperparameters,
    design on the truth) scores the same data; its dynamic NRMSE, mean error
@@ -40,13 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from estimators.scoring import (
-    convergence_time,
-    coverage,
-    errors,
-    statistics,
-    variance_settled_time,
-)
+from estimators.scoring import coverage, errors, score_draw, variance_settled_time
 from plant.drive import measure, window_start_s
 from plant.pantograph import Pantograph
 
@@ -248,33 +244,62 @@ def run_task(spec: TaskSpec, ctx: Context) -> TaskResult:
 
 def _score_case(out: TaskResult, spec, ctx, case, data, coords, head_err, example,
                 panto) -> None:
-    truth_stats = statistics(data.force, data.dt, window=data.in_window)
-    truth = {f"truth_{v}": getattr(truth_stats, k) for k, v in _STATS.items()}
-    truth["truth_loss_pct"] = truth_stats.loss_of_contact_pct
     if example:
         out.series_truth.append({"speed_kmh": spec.speed_kmh, "sensor_case": case.label,
                                  "dt": data.dt, "t": data.t, "truth": data.force,
                                  "in_window": data.in_window})
-    prior = ctx.nominal.static_force
+    done = []  # (label, fitted, estimate, force, coverage, seconds) of the estimators that ran
     for label in ctx.labels:
         fitted = ctx.fits[(case.label, label)]
         t0 = time.perf_counter()
         try:
             if fitted.estimator is None:
                 raise FitFailed(fitted.error)
-            est = fitted.estimator.estimate(data.acc, prior)
-            scores = _scores(data, est)
+            est = fitted.estimator.estimate(data.acc, ctx.nominal.static_force)
+            force, cover = _checked(data, est)
         except Exception as exc:  # an estimator's failure is a result, not a crash
-            msg = str(exc).splitlines()[0] if str(exc) else ""
-            out.failures.append(coords | {"task_key": spec.key, "label": label,
-                                          "message": f"{type(exc).__name__}: {msg}"})
+            _fail(out, spec, coords, label, exc)
             continue
-        wall = time.perf_counter() - t0  # the estimator's own cost, without its twin
+        seconds = time.perf_counter() - t0  # the estimator's own cost, without its twin
+        twin = _twin_scores(data, fitted.estimator, panto, ctx.nominal.static_force)
+        done.append((label, fitted, est, force, cover | twin, seconds))
+    if done:
+        _score_rows(out, spec, case, data, coords, head_err, example, done)
+
+
+def _fail(out: TaskResult, spec, coords, label, exc) -> None:
+    msg = str(exc).splitlines()[0] if str(exc) else ""
+    out.failures.append(coords | {"task_key": spec.key, "label": label,
+                                  "message": f"{type(exc).__name__}: {msg}"})
+
+
+def _score_rows(out: TaskResult, spec, case, data, coords, head_err, example, done) -> None:
+    """Score every estimate of one draw and case at once (:func:`score_draw`) and add the rows.
+
+    ``wall_s`` of a row is its estimator's own ``estimate`` time (not its
+    twin's) plus an equal share of the draw's scoring.
+    """
+    t0 = time.perf_counter()
+    try:
+        scores = score_draw(data.force, np.vstack([d[3] for d in done]), data.dt,
+                            window=data.in_window)
+    except Exception as exc:  # a record the metrics reject fails every row of it
+        for label, *_ in done:
+            _fail(out, spec, coords, label, exc)
+        return
+    share = (time.perf_counter() - t0) / len(done)
+    truth = {f"truth_{v}": getattr(scores.truth, k) for k, v in _STATS.items()}
+    truth["truth_loss_pct"] = scores.truth.loss_of_contact_pct
+    for i, (label, fitted, est, _, extra, seconds) in enumerate(done):
+        e = scores.errors[i]
+        row = {col: e[key] for key, col in _ERRORS.items()}
+        row["std_err_pct"] = 100.0 * (e["std_ratio"] - 1.0)
+        row |= {f"est_{v}": getattr(scores.statistics[i], k) for k, v in _STATS.items()}
+        row["convergence_s"] = scores.convergence_s[i]
         out.rows.append(coords | {
             "label": label, "sensor_told": case.told, "estimator": fitted.name,
             "online": fitted.online, "head_mass_err_pct": head_err, "task_key": spec.key,
-        } | scores | _twin_scores(data, fitted.estimator, panto, prior) | truth
-            | {"wall_s": wall})
+        } | row | extra | truth | {"wall_s": seconds + share})
         if example:
             out.series_estimate.append({"speed_kmh": spec.speed_kmh, "sensor_case": case.label,
                                         "label": label, "estimate": est.force,
@@ -308,7 +333,8 @@ def _twin_scores(data, estimator, panto: Pantograph, prior: float) -> dict:
             "std_err_pct_twin": 100.0 * (e["std_ratio"] - 1.0)}
 
 
-def _scores(data, est) -> dict:
+def _checked(data, est) -> tuple[np.ndarray, dict]:
+    """The estimate's force, checked finite and of the truth's shape, and its coverage columns."""
     force = np.asarray(est.force, dtype=float)
     if force.shape != data.force.shape:
         raise NonFiniteEstimate(f"estimate has shape {force.shape}, expected {data.force.shape}")
@@ -316,22 +342,14 @@ def _scores(data, est) -> dict:
     if bad.any():
         raise NonFiniteEstimate(f"non-finite force {float(force[bad][0])!r} at sample "
                                 f"{int(np.flatnonzero(bad)[0])} of {force.size}")
-    win = data.in_window
-    e = errors(data.force, force, data.dt, window=win)
-    row = {col: e[key] for key, col in _ERRORS.items()}
-    row["std_err_pct"] = 100.0 * (e["std_ratio"] - 1.0)
-    est_stats = statistics(force, data.dt, window=win)
-    row |= {f"est_{v}": getattr(est_stats, k) for k, v in _STATS.items()}
-    row["convergence_s"] = convergence_time(data.force, force, data.dt, win)
     var = est.variance
     if var is None:
-        row["coverage95"] = row["coverage95_conv"] = float("nan")
-    else:
-        var = np.asarray(var, dtype=float)
-        if not np.isfinite(var).all():
-            raise NonFiniteEstimate("non-finite variance")
-        row["coverage95"] = coverage(data.force, force, var, win)
-        # once the variance has settled (within 10 % of its window minimum)
-        row["coverage95_conv"] = coverage(data.force, force, var, win, dt=data.dt,
-                                          after=variance_settled_time(var, data.dt, win))
-    return row
+        return force, {"coverage95": float("nan"), "coverage95_conv": float("nan")}
+    var = np.asarray(var, dtype=float)
+    if not np.isfinite(var).all():
+        raise NonFiniteEstimate("non-finite variance")
+    win = data.in_window
+    # coverage95_conv: once the variance has settled (within 10 % of its window minimum)
+    return force, {"coverage95": coverage(data.force, force, var, win),
+                   "coverage95_conv": coverage(data.force, force, var, win, dt=data.dt,
+                                               after=variance_settled_time(var, data.dt, win))}

@@ -103,6 +103,27 @@ def test_rows_and_contract(serial):
     assert (truth == 1).all()
 
 
+def test_rows_equal_the_per_estimate_metrics(serial):
+    # the task scores all estimates of a draw at once; each row must be what the one-estimate
+    # functions of estimators.scoring give on the stored example series (to 1e-12)
+    from estimators.scoring import convergence_time, errors, statistics
+
+    df = serial.scores()
+    for s in serial.series():
+        row = df[(df.speed_kmh == s["speed_kmh"]) & (df.uncertainty_pct == 0) & (df.draw == 0)
+                 & (df.label == s["label"])].iloc[0]
+        e = errors(s["truth"], s["estimate"], s["dt"], window=s["in_window"])
+        est = statistics(s["estimate"], s["dt"], window=s["in_window"])
+        truth = statistics(s["truth"], s["dt"], window=s["in_window"])
+        pairs = [(row[col], e[key]) for key, col in tasks._ERRORS.items()]
+        pairs += [(row[f"est_{v}"], getattr(est, k)) for k, v in tasks._STATS.items()]
+        pairs += [(row[f"truth_{v}"], getattr(truth, k)) for k, v in tasks._STATS.items()]
+        pairs.append((row["convergence_s"],
+                      convergence_time(s["truth"], s["estimate"], s["dt"], s["in_window"])))
+        got, want = np.array(pairs, dtype=float).T
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-10, equal_nan=True)
+
+
 def test_failures_are_rows_with_messages(serial):
     f = serial.failures()
     assert set(f["label"]) == {"flaky-raise", "flaky-nan"}
