@@ -277,9 +277,12 @@ class EstimatorRun:
     variance : ndarray, shape (n,) or None
         Posterior variance of the force (N²) where the estimator gives one.
     fit_s, estimate_s : float
-        Wall time of the fit and of the chunked estimate (s).
+        Wall time of the fit (or of reading it from the cache) and of the
+        chunked estimate (s).
     fitted : estimators.ForceEstimator or None
         The fitted estimator (its tuned design is reused on drawn models).
+    fit_cached : bool
+        Whether the fit came from the fit cache (:func:`studies.runcache.cached_fit`).
     """
 
     name: str
@@ -291,6 +294,7 @@ class EstimatorRun:
     fit_s: float
     estimate_s: float
     fitted: object = None
+    fit_cached: bool = False
 
 
 def _bounds(n: int, chunk: int) -> np.ndarray:
@@ -340,13 +344,32 @@ def estimate_chunked(est, acc: np.ndarray, static_force: float, chunk: int, over
 
 
 def run_estimator(name: str, job: Job) -> EstimatorRun:
-    """Fit estimator ``name`` on the job's pantograph and sensor and run it over the record."""
+    """Fit estimator ``name`` on the job's pantograph and sensor and run it over the record.
+
+    The fit comes from the fit cache the studies use (:mod:`studies.runcache`,
+    keyed by class, parameters, pantograph, dt, sensor and code) when an
+    earlier call or study made it; classes registered at runtime are always
+    fitted.
+
+    Parameters
+    ----------
+    name : str
+        Registry name (default parameters).
+    job : Job
+        The validated inputs.
+
+    Returns
+    -------
+    EstimatorRun
+    """
     import estimators
 
+    from .runcache import cached_fit
+
     cls = estimators.get(name)
-    est = cls()
     t0 = time.perf_counter()
-    est.fit(job.pantograph, job.dt, sensor=job.sensor)
+    # the studies' fit cache: the same pantograph, sensor and parameters are fitted once
+    est, cached = cached_fit(cls, {}, job.pantograph, job.dt, job.sensor)
     fit_s = time.perf_counter() - t0
     tags = cls.all_tags()
     overlap = int(round((job.overlap_s if tags["online"] else job.offline_overlap_s) / job.dt))
@@ -357,7 +380,7 @@ def run_estimator(name: str, job: Job) -> EstimatorRun:
                                        lookahead=0 if tags["online"] else overlap)
     return EstimatorRun(name=name, source=estimators.source(name), params=est.get_params(),
                         tags=tags, force=force, variance=variance, fit_s=fit_s,
-                        estimate_s=time.perf_counter() - t0, fitted=est)
+                        estimate_s=time.perf_counter() - t0, fitted=est, fit_cached=cached)
 
 
 # ------------------------------------------------------------------ outputs
@@ -490,19 +513,23 @@ def run(args) -> int:
         print(line)
     for note in job.notes:
         print(note, file=sys.stderr)
+    from .runner import one_blas_thread
+
     runs = []
-    for name in job.names:
-        runs.append(run_estimator(name, job))
-        r = runs[-1]
-        print(f"  {name:<16} fit {r.fit_s:7.2f} s   estimate {r.estimate_s:7.2f} s")
-    paths = write_outputs(job, runs, versions())
-    if job.uncertainty is not None:
-        print(f"model uncertainty: {job.draws} models drawn from [uncertainty] (seed "
-              f"{job.draw_seed})")
-        uruns = estimate_uncertainty.run_draws(job, runs, job.uncertainty, job.draws,
-                                               job.draw_seed)
-        paths += estimate_uncertainty.write(job, uruns, job.draws, job.draw_seed,
-                                            job.pantograph_source)
+    with one_blas_thread():  # small-matrix work: one thread per process, as the study workers
+        for name in job.names:
+            runs.append(run_estimator(name, job))
+            r = runs[-1]
+            print(f"  {name:<16} fit {r.fit_s:7.2f} s{' (cached)' if r.fit_cached else '':9}"
+                  f"   estimate {r.estimate_s:7.2f} s")
+        paths = write_outputs(job, runs, versions())
+        if job.uncertainty is not None:
+            print(f"model uncertainty: {job.draws} models drawn from [uncertainty] (seed "
+                  f"{job.draw_seed})")
+            uruns = estimate_uncertainty.run_draws(job, runs, job.uncertainty, job.draws,
+                                                   job.draw_seed)
+            paths += estimate_uncertainty.write(job, uruns, job.draws, job.draw_seed,
+                                                job.pantograph_source)
     for path in paths:
         print(f"wrote {path}")
     return 0

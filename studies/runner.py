@@ -67,6 +67,47 @@ class Backend:
 
 
 # ------------------------------------------------------------------ executors
+def one_blas_thread():
+    """Context manager: this process's BLAS and OpenMP pools limited to one thread.
+
+    The tasks do small-matrix linear algebra (Kalman gains, DAREs, 2-8 state
+    models): a multi-threaded BLAS only adds synchronisation there, and with
+    as many processes as cores it oversubscribes them (a serial run without
+    the limit measured several times slower per task than a pinned worker).
+    Every backend runs each task under it (:func:`pinned`), and
+    ``pantobench estimate`` runs its estimators under it; the environment
+    variable ``OPENBLAS_NUM_THREADS=1`` does the same only for a process
+    started with it.
+
+    Returns
+    -------
+    threadpoolctl.threadpool_limits
+        Restores the previous limits on exit.
+    """
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1)
+
+
+def pinned(fn, item, shared):
+    """``fn(item, shared)`` under :func:`one_blas_thread` (what every executor runs).
+
+    Parameters
+    ----------
+    fn : callable
+        The task function (``run_task`` or a fit).
+    item, shared
+        Its arguments.
+
+    Returns
+    -------
+    object
+        What ``fn`` returns.
+    """
+    with one_blas_thread():
+        return fn(item, shared)
+
+
 class SerialExecutor:
     """Runs everything in this process, in order."""
 
@@ -75,9 +116,9 @@ class SerialExecutor:
         return obj
 
     def map(self, fn, items, shared):
-        """Yield ``(item, fn(item, shared))`` in order."""
+        """Yield ``(item, fn(item, shared))`` in order, each under one BLAS thread."""
         for item in items:
-            yield item, fn(item, shared)
+            yield item, pinned(fn, item, shared)
 
     def check_shippable(self, classes) -> None:
         """Nothing to check in-process."""
@@ -117,10 +158,11 @@ class DaskExecutor:
         return self.client.scatter(obj, broadcast=True, hash=False)
 
     def map(self, fn, items, shared):
-        """Yield ``(item, result)`` as tasks finish (any order)."""
+        """Yield ``(item, result)`` as tasks finish (any order), each under one BLAS thread."""
         from distributed import as_completed
 
-        futures = {self.client.submit(fn, item, shared, pure=False): item for item in items}
+        futures = {self.client.submit(pinned, fn, item, shared, pure=False): item
+                   for item in items}
         try:
             for fut in as_completed(futures):
                 yield futures[fut], fut.result()

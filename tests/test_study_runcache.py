@@ -79,3 +79,57 @@ def test_runtime_classes_are_not_cached(cache):
     _, hit = runcache.cached_fit(cls, {}, Pantograph.preset("seed"), 1e-3, None)
     _, hit2 = runcache.cached_fit(cls, {}, Pantograph.preset("seed"), 1e-3, None)
     assert not hit and not hit2
+
+
+def test_estimate_command_fits_once_across_calls(cache, tmp_path, monkeypatch):
+    # `pantobench estimate` uses the studies' fit cache: a second call on the same
+    # pantograph, sensor and parameters must not fit again (a spy counts the fits)
+    import estimators
+    import pandas as pd
+    from estimators.training import synthetic_training
+    from studies.cli import main
+
+    data = synthetic_training(Pantograph.preset("seed"), 1e-3, seed=3, duration=3.0,
+                              sensor=Accelerometer())
+    rec = tmp_path / "rec.csv"
+    pd.DataFrame({"t_s": np.arange(data.acc.shape[0]) * 1e-3, "a_frame": data.acc[:, 0],
+                  "a_head": data.acc[:, 1]}).to_csv(rec, index=False)
+    sensor = tmp_path / "sensor.toml"
+    sheet = "rate_hz = 1000.0\nnoise_rms = {}\n[antialias]\ntype = \"none\"\n"
+    sensor.write_text(sheet.format(0.05), encoding="utf-8")
+    calls = []
+    cls = estimators.get("akf")
+    real_fit = cls.fit
+    monkeypatch.setattr(cls, "fit", lambda self, *a, **k: calls.append(1) or real_fit(self, *a,
+                                                                                      **k))
+    argv = ["estimate", str(rec), "--pantograph", "seed", "--sensor", str(sensor),
+            "--estimators", "akf", "--columns", "t=t_s,a_frame=a_frame,a_head=a_head"]
+    assert main([*argv, "--out", str(tmp_path / "one")]) == 0
+    assert main([*argv, "--out", str(tmp_path / "two")]) == 0
+    assert len(calls) == 1
+    assert len(list((cache / "fits").glob("fit-*.pkl"))) == 1
+    one = pd.read_csv(tmp_path / "one" / "force.csv")
+    two = pd.read_csv(tmp_path / "two" / "force.csv")
+    pd.testing.assert_frame_equal(one, two)
+    # another sensor is another fit
+    sensor.write_text(sheet.format(0.08), encoding="utf-8")
+    assert main([*argv, "--out", str(tmp_path / "three")]) == 0
+    assert len(calls) == 2
+
+
+def test_every_backend_runs_tasks_under_one_blas_thread():
+    # the serial runner pins BLAS the way the Dask workers do (threadpoolctl), whatever the
+    # process was started with: raise the pool to 2 threads first, as an unpinned shell has it
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from studies import runner
+
+    def blas_threads(item, shared):
+        return {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
+
+    with threadpool_limits(limits=2):
+        assert blas_threads(0, None) == {2}
+        [(_, inside)] = list(runner.SerialExecutor().map(blas_threads, [0], None))
+        assert blas_threads(0, None) == {2}  # restored after the task
+    assert inside == {1}
+    assert runner.pinned(blas_threads, 0, None) == {1}
