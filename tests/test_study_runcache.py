@@ -84,8 +84,9 @@ def test_runtime_classes_are_not_cached(cache):
 def test_estimate_command_fits_once_across_calls(cache, tmp_path, monkeypatch):
     # `pantobench estimate` uses the studies' fit cache: a second call on the same
     # pantograph, sensor and parameters must not fit again (a spy counts the fits)
-    import estimators
     import pandas as pd
+
+    import estimators
     from estimators.training import synthetic_training
     from studies.cli import main
 
