@@ -496,8 +496,9 @@ def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False,
             ran = _run_until_settled(cfg, store, specs, entropy, ex, classes, until_settled,
                                      quiet)
         elif todo:
-            bar = tqdm(total=len(todo), desc=cfg.study, unit="task", file=sys.stderr,
-                       disable=quiet, dynamic_ncols=True)
+            # counted in draws, so the bar's rate reads draws per second
+            bar = tqdm(total=sum(len(s.draws) for s in todo), desc=cfg.study, unit="draw",
+                       file=sys.stderr, disable=quiet, dynamic_ncols=True)
             bar.set_postfix_str("coupled runs and fits")
             ctx = prepare(cfg, entropy, ex, classes)
             bar.set_postfix_str("")
@@ -505,7 +506,7 @@ def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False,
             for spec, result in ex.map(run_task, todo, shared):
                 store.write_task(spec.key, result)
                 ran += 1
-                bar.update()
+                bar.update(len(spec.draws))
             bar.close()
         _named_examples(cfg, store, entropy, ex, classes)
     finally:
