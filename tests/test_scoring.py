@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scoring_reference as R
 from scipy import signal
 
 from estimators.scoring import (
@@ -298,93 +299,14 @@ def test_correlation_tests_each_sigma_on_its_own():
 
 
 # ------------------------------------------- batch scoring vs the per-estimate path
-# The per-estimate scoring as it was before score_draw (filter designed on every call, each
-# estimate low-passed on its own for its errors, statistics and convergence), frozen here as
-# the reference the batch path must reproduce to 1e-12.
-def _ref_filtfilt(sos, x, f_low, dt):
-    ntaps = 2 * len(sos) + 1 - min((sos[:, 2] == 0).sum(), (sos[:, 5] == 0).sum())
-    padlen = min(x.shape[0] - 1, max(3 * ntaps, int(np.ceil(3.0 / (f_low * dt)))))
-    return signal.sosfiltfilt(sos, x, axis=0, padlen=padlen)
-
-
-def _ref_lowpass(x, dt, fc=20.0):
-    return _ref_filtfilt(signal.butter(4, fc, fs=1 / dt, output="sos"), x, fc, dt)
-
-
-def _ref_bandpass(x, dt, band):
-    sos = signal.butter(4, list(band), btype="band", fs=1 / dt, output="sos")
-    return _ref_filtfilt(sos, x, band[0], dt)
-
-
-def _ref_ratio(num, den, scale):
-    return float("nan") if not den > 1e-10 * scale else float(num / den)
-
-
-def _ref_moments(x):
-    mu = float(x.mean())
-    d = x - mu
-    sigma = float(np.sqrt(np.mean(d * d)))
-    kurt = (float("nan") if not sigma > 1e-10 * float(np.abs(x).max())
-            else float(np.mean(d**4)) / sigma**4)
-    return mu, sigma, kurt
-
-
-def _ref_errors(truth, est, dt, mask):
-    both = _ref_lowpass(np.column_stack([truth, est]), dt)
-    t, e = both[mask, 0], both[mask, 1]
-    mu_t, sd_t, _ = _ref_moments(t)
-    mu_e, sd_e, _ = _ref_moments(e)
-    diff = e - t
-    dyn = diff - diff.mean()
-    rmse, rmse_dyn = float(np.sqrt(np.mean(diff * diff))), float(np.sqrt(np.mean(dyn * dyn)))
-    cov = float(np.mean((t - mu_t) * (e - mu_e)))
-    st, se = float(np.abs(t).max()), float(np.abs(e).max())
-    out = {"rmse": rmse, "nrmse": _ref_ratio(rmse, sd_t, st), "rmse_dynamic": rmse_dyn,
-           "nrmse_dynamic": _ref_ratio(rmse_dyn, sd_t, st), "mean_error": mu_e - mu_t,
-           "std_ratio": _ref_ratio(sd_e, sd_t, st),
-           "stat_max_error": (mu_e + 3 * sd_e) - (mu_t + 3 * sd_t),
-           "stat_min_error": (mu_e - 3 * sd_e) - (mu_t - 3 * sd_t),
-           "max_error": float(e.max() - t.max()), "min_error": float(e.min() - t.min()),
-           "correlation": (float("nan") if not (sd_t > 1e-10 * st and sd_e > 1e-10 * se)
-                           else float(np.clip(cov / (sd_t * sd_e), -1.0, 1.0)))}
-    raw = np.column_stack([truth, est])
-    for lo, hi in DEFAULT_BANDS:
-        bp = _ref_bandpass(raw, dt, (lo, hi))[mask]
-        d = bp[:, 1] - bp[:, 0]
-        out[f"band_{lo:g}_{hi:g}_nrmse"] = _ref_ratio(
-            float(np.sqrt(np.mean(d * d))), float(np.sqrt(np.mean(bp[:, 0] ** 2))),
-            float(np.abs(truth).max()))
-    return out
-
-
-def _ref_statistics(force, dt, mask):
-    x = _ref_lowpass(force, dt)[mask]
-    mu, sigma, kurt = _ref_moments(x)
-    return Statistics(mu, sigma, mu + 3 * sigma, mu - 3 * sigma, float(x.max()),
-                      float(x.min()), kurt, 100.0 * float(np.mean(force[mask] <= 0.0)))
-
-
-def _ref_convergence(truth, est, dt, mask, rms_window_s=0.5, factor=1.5):
-    both = _ref_lowpass(np.column_stack([truth, est]), dt)
-    err = both[:, 1] - both[:, 0]
-    ref = float(np.sqrt(np.mean(err[mask] ** 2)))
-    if not ref > 1e-10 * float(np.abs(both[:, 0]).max()):
-        return 0.0
-    w = max(1, int(round(rms_window_s / dt)))
-    last = int(np.flatnonzero(mask)[-1]) + 1
-    csum = np.concatenate([[0.0], np.cumsum(err[:last] ** 2)])
-    bad = np.flatnonzero(np.sqrt(np.maximum(csum[w:] - csum[:-w], 0.0) / w) > factor * ref)
-    if bad.size == 0:
-        return 0.0
-    return float("inf") if bad[-1] == csum.size - w - 1 else float((bad[-1] + 1) * dt)
-
-
+# scoring_reference.py (beside this file) is the per-estimate path as it was before score_draw,
+# frozen: the batch path must reproduce it to 1e-12; benchmarks/bench_draw.py times it as "before".
 def _study_like_draw(seed=3, n=4592, dt=1e-3):
     """A study-sized record: a contact-force-like truth and estimates with typical faults."""
     rng = np.random.default_rng(seed)
     t = np.arange(n) * dt
     truth = 140 + 25 * np.sin(2 * np.pi * 1.1 * t) + 9 * np.sin(2 * np.pi * 7.3 * t + 0.4)
-    truth += _ref_lowpass(rng.normal(0, 8, n), dt, 30.0)
+    truth += R.lowpass(rng.normal(0, 8, n), dt, 30.0)
     truth[1500:1520] = -3.0  # a short loss of contact
     faults = [
         truth + rng.normal(0, 4, n),                              # noisy
@@ -409,15 +331,15 @@ def test_score_draw_reproduces_the_per_estimate_path_to_1e_12():
 
     truth, est, mask = _study_like_draw()
     got = score_draw(truth, est, 1e-3, window=mask)
-    ref_truth = _ref_statistics(truth, 1e-3, mask)
+    ref_truth = R.statistics(truth, 1e-3, mask)
     for key, value in ref_truth.as_dict().items():
         _close(getattr(got.truth, key), value, f"truth {key}")
     for i, e in enumerate(est):
-        for key, value in _ref_errors(truth, e, 1e-3, mask).items():
+        for key, value in R.errors(truth, e, 1e-3, mask).items():
             _close(got.errors[i][key], value, f"estimate {i} {key}")
-        for key, value in _ref_statistics(e, 1e-3, mask).as_dict().items():
+        for key, value in R.statistics(e, 1e-3, mask).as_dict().items():
             _close(getattr(got.statistics[i], key), value, f"estimate {i} {key}")
-        _close(got.convergence_s[i], _ref_convergence(truth, e, 1e-3, mask), f"conv {i}")
+        _close(got.convergence_s[i], R.convergence(truth, e, 1e-3, mask), f"conv {i}")
     # the faults were chosen to reach every branch: exact (0 s, corr 1), constant (corr nan),
     # a transient (finite > 0 s) and an error that grows at the window's end (inf)
     conv = got.convergence_s
@@ -431,9 +353,9 @@ def test_single_estimate_functions_agree_with_the_reference():
 
     truth, est, mask = _study_like_draw(seed=5)
     for e in est[:3]:
-        for key, value in _ref_errors(truth, e, 1e-3, mask).items():
+        for key, value in R.errors(truth, e, 1e-3, mask).items():
             _close(errors(truth, e, 1e-3, window=mask)[key], value, key)
-        _close(convergence_time(truth, e, 1e-3, mask), _ref_convergence(truth, e, 1e-3, mask),
+        _close(convergence_time(truth, e, 1e-3, mask), R.convergence(truth, e, 1e-3, mask),
                "convergence")
 
 
