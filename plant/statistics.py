@@ -115,13 +115,21 @@ def signal_array(name: str, x) -> np.ndarray:
 
 def _filtfilt(sos: np.ndarray, x: np.ndarray, what: str, f_low: float, dt: float,
               axis: int = 0) -> np.ndarray:
-    """Apply ``sosfiltfilt`` along ``axis``, odd extension of PAD_PERIODS periods of ``f_low``.
+    """Forward-backward filter along ``axis``, odd extension of PAD_PERIODS periods of ``f_low``.
 
     scipy's default extension (3 × 2 × sections + 3 samples) is too short for
     a low band edge: the start-up transient of the filter then lands in the
     record (10 % error on a rejected-band figure 2 s into the record at a
     0.5 Hz edge). The odd extension continues value and slope, and a few
     periods let the start-up transient decay before the record begins.
+
+    The steps are those of ``scipy.signal.sosfiltfilt`` (odd extension,
+    ``sosfilt`` forward from the steady state ``sosfilt_zi`` scaled by the
+    first sample, backward likewise from the last), with the same arithmetic
+    and so the same numbers (``tests/test_scoring.py`` compares them), but the
+    steady state of the design is computed once (:func:`_steady_state`):
+    scipy solves it on every call, which was most of the cost of a short
+    record's band-pass.
     """
     ntaps = 2 * len(sos) + 1
     ntaps -= min((sos[:, 2] == 0).sum(), (sos[:, 5] == 0).sum())
@@ -130,7 +138,26 @@ def _filtfilt(sos: np.ndarray, x: np.ndarray, what: str, f_low: float, dt: float
     if n <= minimum:
         raise ValueError(f"signal too short for the {what}: {n} samples, need > {minimum}")
     padlen = min(n - 1, max(minimum, int(np.ceil(PAD_PERIODS / (f_low * dt)))))
-    return signal.sosfiltfilt(sos, x, axis=axis, padlen=padlen)
+    rows = np.moveaxis(np.asarray(x, dtype=float), axis, -1)
+    ext = _odd_extension(rows, padlen)
+    zi = _steady_state(sos.tobytes(), sos.shape[0])
+    zi = zi.reshape((zi.shape[0],) + (1,) * (ext.ndim - 1) + (2,))
+    y, _ = signal.sosfilt(sos, ext, axis=-1, zi=zi * ext[..., :1])
+    y, _ = signal.sosfilt(sos, y[..., ::-1], axis=-1, zi=zi * y[..., -1:])
+    return np.moveaxis(y[..., ::-1][..., padlen:-padlen], -1, axis)
+
+
+def _odd_extension(x: np.ndarray, padlen: int) -> np.ndarray:
+    """Odd extension by ``padlen`` samples at both ends of the last axis (scipy's ``odd_ext``)."""
+    first, last = x[..., :1], x[..., -1:]
+    return np.concatenate((2 * first - x[..., padlen:0:-1], x,
+                           2 * last - x[..., -2:-(padlen + 2):-1]), axis=-1)
+
+
+@lru_cache(maxsize=64)
+def _steady_state(sos_bytes: bytes, sections: int) -> np.ndarray:
+    """``scipy.signal.sosfilt_zi`` of a design, cached by its bytes."""
+    return signal.sosfilt_zi(np.frombuffer(sos_bytes).reshape(sections, 6))
 
 
 def window_of(window, n: int) -> np.ndarray:

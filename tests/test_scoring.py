@@ -369,3 +369,21 @@ def test_score_draw_rejects_bad_estimates():
     bad[1, 7] = np.nan
     with pytest.raises(ValueError, match="finite"):
         score_draw(truth, bad, 1e-3, window=mask)
+
+
+@pytest.mark.parametrize("shape, axis", [((4592,), 0), ((4592, 2), 0), ((7, 4592), -1),
+                                         ((3000, 4), 0)])
+@pytest.mark.parametrize("band", [None, (0.5, 2.0), (10.0, 20.0)])
+def test_filters_equal_scipy_sosfiltfilt_exactly(shape, axis, band):
+    # lowpass/bandpass reuse the design's steady state instead of scipy solving it per call;
+    # the steps are scipy's, so the numbers must be identical, whatever the layout
+    x = np.random.default_rng(1).normal(120.0, 20.0, shape)
+    if band is None:
+        sos, f_low = signal.butter(4, 20.0, fs=1 / DT, output="sos"), 20.0
+        got = lowpass(x, DT, axis=axis)
+    else:
+        sos = signal.butter(4, list(band), btype="band", fs=1 / DT, output="sos")
+        f_low, got = band[0], bandpass(x, DT, band, axis=axis)
+    n = x.shape[axis]
+    padlen = min(n - 1, max(3 * (2 * len(sos) + 1), int(np.ceil(3.0 / (f_low * DT)))))
+    assert np.array_equal(got, signal.sosfiltfilt(sos, x, axis=axis, padlen=padlen))
