@@ -146,11 +146,20 @@ class DaskExecutor:
                                  f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
                                  ) from None
         else:
+            import dask
+
             n = backend.workers or os.cpu_count() or 1
-            self.cluster = LocalCluster(
-                n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                dashboard_address=":8787" if backend.dashboard else None,
-                silence_logs=logging.ERROR)
+            # Dask spawns workers with MALLOC_TRIM_THRESHOLD_=65536 (to hand memory back to
+            # the OS); setting it turns off glibc's adaptive mmap threshold, so every numpy
+            # temporary over 128 KiB is mmap'ed and page-faulted afresh: the Kalman
+            # smoothers and the scoring ran 2-4x the CPU of the same task in this process.
+            # None unsets it (a value the user exported still wins).
+            with dask.config.set({"distributed.nanny.pre-spawn-environ."
+                                  "MALLOC_TRIM_THRESHOLD_": None}):
+                self.cluster = LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                    dashboard_address=":8787" if backend.dashboard else None,
+                    silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
 
     def share(self, obj):

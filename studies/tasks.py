@@ -142,13 +142,19 @@ class Context:
 
 @dataclass
 class TaskResult:
-    """Everything one task produced (stored in one transaction)."""
+    """Everything one task produced (stored in one transaction).
+
+    ``wall_s`` and ``cpu_s`` are the task's wall time and the CPU time of the
+    thread that ran it (``time.thread_time``: the same measure in this
+    process or in a worker, whatever else the worker process does).
+    """
 
     rows: list = field(default_factory=list)
     failures: list = field(default_factory=list)
     series_truth: list = field(default_factory=list)
     series_estimate: list = field(default_factory=list)
     wall_s: float = 0.0
+    cpu_s: float = 0.0
 
 
 def draw_seeds(entropy: int, speed_kmh: float, uncertainty_pct: float, draw: int):
@@ -219,7 +225,7 @@ def run_task(spec: TaskSpec, ctx: Context) -> TaskResult:
     -------
     TaskResult
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     out = TaskResult()
     nominal_memo = _memo(ctx.nominal)
     for draw in spec.draws:
@@ -239,6 +245,7 @@ def run_task(spec: TaskSpec, ctx: Context) -> TaskResult:
             example = spec.series or (spec.uncertainty_pct == 0 and draw == 0)
             _score_case(out, spec, ctx, case, data, coords, head_err, example, panto)
     out.wall_s = time.perf_counter() - t0
+    out.cpu_s = time.thread_time() - c0
     return out
 
 
