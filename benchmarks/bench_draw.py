@@ -160,7 +160,7 @@ def _threads(rows, ctx, specs) -> None:
         list(dask.map(tasks.run_task, specs[:1], shared))  # warm the worker
         cpu0 = dask.client.run(time.process_time)
         w0 = time.perf_counter()
-        list(dask.map(tasks.run_task, specs, shared))
+        results = [r for _, r in dask.map(tasks.run_task, specs, shared)]
         wall = time.perf_counter() - w0
         cpu = sum(dask.client.run(time.process_time)[w] - cpu0[w] for w in cpu0)
         worker = (cpu, wall)
@@ -174,6 +174,8 @@ def _threads(rows, ctx, specs) -> None:
         rows.append(_row("threads", f"{key}_cpu_per_task", cpu / n, "s",
                          f"{note}; {n} one-draw tasks"))
         rows.append(_row("threads", f"{key}_wall_per_task", wall / n, "s", "machine shared"))
+    rows.append(_row("threads", "worker_task_thread_cpu", np.mean([r.cpu_s for r in results]),
+                     "s", "CPU of the thread that ran the task (TaskResult.cpu_s)"))
     rows.append(_row("threads", "serial_over_worker", pinned[0] / worker[0], "x",
                      "CPU per task; target 0.8-1.2"))
     rows.append(_row("threads", "unpinned_over_worker", unpinned[0] / worker[0], "x",

@@ -266,3 +266,24 @@ def test_runtime_estimator_the_workers_cannot_load_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "cannot be shipped to the Dask workers" in err[0], err
     assert not out.exists()
+
+
+def test_local_workers_run_tasks_pinned_and_without_dask_malloc_trim(monkeypatch):
+    # a worker must cost what the serial runner costs: one BLAS thread, and not Dask's
+    # MALLOC_TRIM_THRESHOLD_ (it makes every large numpy temporary a fresh mmap)
+    import os
+
+    from threadpoolctl import threadpool_info
+
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+
+    def probe(item, shared):
+        return (os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+                {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"})
+
+    ex = runner.DaskExecutor(runner.Backend("local", workers=1))
+    try:
+        [(_, (trim, blas))] = list(ex.map(probe, [0], ex.share(None)))
+    finally:
+        ex.close()
+    assert trim is None and blas == {1}
