@@ -31,27 +31,33 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
-#: The figures read together (label, benchmark contains, metric contains): one line each
-#: in the summary; the first matching row of this run gives the value.
+#: The figures read together (label, benchmark contains, metric equals; case-insensitive):
+#: one line each in the summary, from the first matching row of this run.
 HEADLINES = (
     ("per-draw CPU, default robustness study", "draw/cpu_per_draw", "run_task"),
     ("  replay + sensor", "draw/breakdown", "replay+sensor"),
+    ("  estimate akf", "draw/breakdown", "estimate akf"),
+    ("  estimate akf-rts", "draw/breakdown", "estimate akf-rts"),
+    ("  estimate gplfm", "draw/breakdown", "estimate gplfm"),
     ("  scoring", "draw/breakdown", "scoring"),
     ("  engine", "draw/breakdown", "engine"),
     ("scoring per row, before", "draw/scoring", "before_ms_per_row"),
     ("scoring per row, after", "draw/scoring", "after_ms_per_row"),
     ("scoring speed-up", "draw/scoring", "speedup"),
-    ("serial / worker per-task cost", "draw/threads", "serial_over_worker"),
-    ("akf samples/s", "akf", "samples/s"),
-    ("akf vs filterpy", "akf", "ratio"),
-    ("replay samples/s", "replay", "samples/s"),
-    ("PSO fit", "luenberger-pso fit", "wall time"),
-    ("modal run, EN 50318 300 km/h", "EN 50318 300 km/h modal", "wall"),
-    ("FE / modal ratio", "EN 50318 300 km/h", "FE / modal wall ratio"),
+    ("serial / worker CPU per task", "draw/threads", "serial_over_worker"),
+    ("akf on a study record, with the correction", "study akf filter", "with correction"),
+    ("akf on a study record, without it", "study akf filter", "without correction"),
+    ("akf / filterpy loop", "study akf", "speed-up estimate/filterpy"),
+    ("akf-rts on a study record", "study akf-rts", "estimate throughput"),
+    ("gplfm on a study record", "study gplfm", "estimate throughput"),
+    ("replay", "replay (compiled", "samples/s"),
+    ("PSO fit (seed), CPU", "luenberger-pso fit", "CPU time"),
+    ("modal run EN 50318 300 km/h", "EN 50318 300 km/h modal", "wall"),
+    ("FE oracle / modal, wall", "EN 50318 300 km/h", "FE / modal wall ratio"),
     ("study 1 -> 2 workers", "studies/scaling", "speedup_1_to_2"),
     ("machine's own 1 -> 2 ceiling", "studies/scaling", "machine_ceiling_1_to_2"),
-    ("make study-robustness (default), wall", "studies/robustness-default", "wall_time"),
-    ("make study-robustness --quick, wall", "studies/robustness-quick", "wall_time"),
+    ("study-robustness (default), wall", "studies/robustness-default", "wall_time"),
+    ("study-robustness --quick, wall", "studies/robustness-quick", "wall_time"),
 )
 
 
@@ -72,7 +78,7 @@ def headlines(rows: list[dict]) -> list[tuple[str, dict | None]]:
     out = []
     for label, bench, metric in HEADLINES:
         hit = next((r for r in rows if bench.lower() in r["benchmark"].lower()
-                    and metric.lower() in r["metric"].lower()), None)
+                    and metric.lower() == r["metric"].lower()), None)
         out.append((label, hit))
     return out
 
