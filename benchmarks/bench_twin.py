@@ -3,7 +3,8 @@
 One draw as a robustness study scores it (EN 50318 replay at 250 km/h, the
 ``seed`` pantograph perturbed by 20 %, default sensor told, switched on 2 s
 before the window): for every registered estimator, the time of the nominal
-row (``estimate`` + :func:`studies.tasks._scores`) and of its twin
+row (``estimate`` + its scoring by :func:`estimators.scoring.score_draw`, as
+one row of the draw's batch) and of its twin
 (:func:`studies.tasks._twin_scores`: ``with_model(truth)``, one design, one
 estimate, three scores), best of ``REPEATS``, and their ratio.
 
@@ -37,11 +38,12 @@ def _best(fn) -> float:
 def rows() -> list[dict]:
     """Per estimator: nominal row time, twin time (s) and the twin's share."""
     import estimators
+    from estimators.scoring import score_draw
     from plant import Catenary, Pantograph
     from plant.coupled import run as coupled_run
     from plant.drive import measure, window_start_s
     from plant.sensors import Accelerometer
-    from studies.tasks import _scores, _twin_scores
+    from studies.tasks import _checked, _twin_scores
 
     nominal, sensor = Pantograph.preset("seed"), Accelerometer()
     rec = coupled_run(Catenary.preset("en50318-2002"), Pantograph.preset("en50318-2mass"),
@@ -53,7 +55,9 @@ def rows() -> list[dict]:
     out = []
     for name in estimators.names():
         est = estimators.get(name)().fit(nominal, sensor.dt, sensor=sensor)
-        t_nom = _best(lambda e=est: _scores(data, e.estimate(data.acc, f0)))
+        t_nom = _best(lambda e=est: score_draw(
+            data.force, _checked(data, e.estimate(data.acc, f0))[0][None], data.dt,
+            window=data.in_window))
         t_twin = _best(lambda e=est: _twin_scores(data, e, truth, f0))
         out.append({"estimator": name, "nominal_s": t_nom, "twin_s": t_twin,
                     "ratio": t_twin / t_nom})
