@@ -8,7 +8,9 @@ BLAS thread (:func:`studies.runner.one_blas_thread`):
   elsewhere), mean CPU seconds per draw (target 0.10 s).
 * ``draw/breakdown``: the same draws done step by step: replay of the drawn
   pantograph + sensor (``plant.drive.measure``), each estimator's
-  ``estimate``, the scoring of all estimates (``score_draw``), and the
+  ``estimate``, the oracle twins (``studies.tasks._twin_scores``: each
+  estimator re-designed on the drawn truth, estimated and scored), the
+  scoring of all estimates (``score_draw``), and the
   engine (the rest of ``run_task``: seeds, the drawn model, rows; total minus
   the parts, so it carries the timing noise).
 * ``scoring``: ms per scored row, the per-estimate path the tasks used before
@@ -96,6 +98,10 @@ def _steps(spec, ctx, ref, acc: dict) -> None:
                                                                    ctx.nominal.static_force)
             forces.append(np.asarray(est.force, dtype=float))
             acc[f"estimate {label}"] += clock() - c0
+            c0 = clock()
+            tasks._twin_scores(data, ctx.fits[(case.label, label)].estimator, panto,
+                               ctx.nominal.static_force)
+            acc["oracle twins"] += clock() - c0
         c0 = clock()
         score_draw(data.force, np.vstack(forces), data.dt, window=data.in_window)
         acc["scoring"] += clock() - c0
@@ -113,7 +119,7 @@ def _per_draw(rows, ctx, specs) -> None:
 
     ref = _reference()
     acc = dict.fromkeys(["replay+sensor", *(f"estimate {lab}" for lab in ctx.labels),
-                         "scoring", "scoring before", "rows"], 0.0)
+                         "oracle twins", "scoring", "scoring before", "rows"], 0.0)
     total = 0.0
     with runner.one_blas_thread():
         tasks.run_task(specs[0], ctx)  # warm: numba kernels, caches
@@ -126,7 +132,8 @@ def _per_draw(rows, ctx, specs) -> None:
     parts = sum(v for k, v in acc.items() if k not in ("scoring before", "rows"))
     rows.append(_row("cpu_per_draw", "run_task", total / n, "s",
                      f"mean of {n} draws, one per cell; target <= 0.10 s"))
-    for key in ("replay+sensor", *(f"estimate {lab}" for lab in ctx.labels), "scoring"):
+    for key in ("replay+sensor", *(f"estimate {lab}" for lab in ctx.labels), "oracle twins",
+                "scoring"):
         rows.append(_row("breakdown", key, acc[key] / n, "s/draw",
                          f"{100 * acc[key] / total:.0f} % of run_task"))
     rows.append(_row("breakdown", "engine", (total - parts) / n, "s/draw",

@@ -39,6 +39,7 @@ HEADLINES = (
     ("  estimate akf", "draw/breakdown", "estimate akf"),
     ("  estimate akf-rts", "draw/breakdown", "estimate akf-rts"),
     ("  estimate gplfm", "draw/breakdown", "estimate gplfm"),
+    ("  oracle twins", "draw/breakdown", "oracle twins"),
     ("  scoring", "draw/breakdown", "scoring"),
     ("  engine", "draw/breakdown", "engine"),
     ("scoring per row, before", "draw/scoring", "before_ms_per_row"),
