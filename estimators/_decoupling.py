@@ -16,7 +16,9 @@ share):
   marginal Jordan block;
 * :func:`raised_damping` -- default observable poles;
 * :func:`startup_correction` -- the least-squares estimate of the unknown
-  switch-on state along (v1, v2) for a record that starts mid-run.
+  switch-on state along (v1, v2) for a record that starts mid-run, and of
+  the unknown accelerometer offsets (:func:`offset_responses`), with an
+  exponential forgetting that lets the offset estimate follow a slow walk.
 """
 
 from __future__ import annotations
@@ -33,6 +35,10 @@ CHAIN_RTOL = 1e-8
 ISOLATION_RATIO = 0.1
 #: Damping ratio of a second-order Butterworth pair, 1/√2.
 BUTTERWORTH_DAMPING = 2 ** -0.5
+#: Default forgetting corner of the observers' offset estimate (Hz): the same
+#: bandwidth as the Kalman family's offset states
+#: (:data:`estimators._kalman_model.BIAS_CORNER`).
+BIAS_CORNER = 0.03
 
 
 def decoupled_system(a, b, c, d):
@@ -204,7 +210,50 @@ def startup_responses(phi, h, directions, n: int, dt: float) -> np.ndarray:
     return (g / np.where(energy > 0, energy, 1.0))[:, :n]
 
 
-def startup_correction(p0, responses) -> np.ndarray:
+def offset_responses(run, n: int, channels: int, dt: float) -> np.ndarray:
+    """Force responses of an observer to a unit constant offset on each channel.
+
+    Parameters
+    ----------
+    run : callable
+        ``run(acc) -> force``: the observer's whole linear path from the
+        accelerations ``(n, channels)`` to its dynamic force estimate (lag
+        compensation included), started at zero.
+    n : int
+        Record length.
+    channels : int
+        Number of acceleration channels.
+    dt : float
+        Sample time (s).
+
+    Returns
+    -------
+    ndarray, shape (channels, n)
+        The response to ``acc[:, i] = 1`` (an offset present from the first
+        sample, as a sensor's is), scaled to unit energy over the first
+        :data:`STARTUP_NORM_S` seconds like :func:`startup_responses`. The
+        path is linear, so an offset ``b`` adds exactly ``Σ b_i r_i`` to the
+        estimate: these are exact regressors of the offsets.
+    """
+    k_norm = max(1, int(round(STARTUP_NORM_S / dt)))
+    m = max(n, k_norm)
+    g = np.empty((channels, m))
+    for i in range(channels):
+        u = np.zeros((m, channels))
+        u[:, i] = 1.0
+        g[i] = run(u)
+    energy = np.sqrt(np.sum(g[:, :k_norm] ** 2, axis=1, keepdims=True))
+    return (g / np.where(energy > 0, energy, 1.0))[:, :n]
+
+
+def forgetting_factor(corner: float | None, dt: float) -> float | None:
+    """Per-sample weight ``exp(-2π corner dt)`` of an exponential forgetting; None: none."""
+    if corner is None:
+        return None
+    return float(np.exp(-2.0 * np.pi * float(corner) * dt))
+
+
+def startup_correction(p0, responses, forgetting: float | None = None) -> np.ndarray:
     """Remove the unknown switch-on state along the marginal pair, causally.
 
     An observer started at ``x̂ = 0`` on a record that begins mid-run carries
@@ -226,7 +275,16 @@ def startup_correction(p0, responses) -> np.ndarray:
     p0 : ndarray, shape (n,)
         Dynamic force estimate of the observer started at zero (N).
     responses : ndarray, shape (r, n)
-        ``g`` of :func:`startup_responses`.
+        ``g`` of :func:`startup_responses` (and of :func:`offset_responses`).
+    forgetting : float or None
+        ``None``: every past sample weighs the same (cumulative sums). A
+        factor ``λ`` in (0, 1) weighs sample ``j`` by ``λ^(k-j)`` at sample
+        ``k`` (:func:`forgetting_factor`): the fit then follows slowly
+        varying coefficients, such as an accelerometer offset's random walk,
+        over the last ``1 / (1 - λ)`` samples, at the price of a first-order
+        high-pass of that corner on what the regressors can absorb of the
+        force (for the offset regressors: the force's local mean, which F0
+        sets anyway).
 
     Returns
     -------
@@ -237,8 +295,16 @@ def startup_correction(p0, responses) -> np.ndarray:
     g = np.asarray(responses, dtype=float)
     p0 = np.asarray(p0, dtype=float)
     r = g.shape[0]
-    normal = np.cumsum(g[:, None, :] * g[None, :, :], axis=2)  # (r, r, n)
-    rhs = np.cumsum(g * p0[None, :], axis=1)  # (r, n)
+    if forgetting is None:
+        def acc(x):
+            return np.cumsum(x, axis=-1)
+    else:
+        from scipy.signal import lfilter
+
+        def acc(x):
+            return lfilter([1.0], [1.0, -float(forgetting)], x, axis=-1)
+    normal = acc(g[:, None, :] * g[None, :, :])  # (r, r, n)
+    rhs = acc(g * p0[None, :])  # (r, n)
     normal = np.moveaxis(normal, 2, 0) + STARTUP_RIDGE * np.eye(r)
     theta = np.linalg.solve(normal, np.moveaxis(rhs, 1, 0)[..., None])[..., 0]  # (n, r)
     return p0 - np.einsum("kr,rk->k", theta, g)

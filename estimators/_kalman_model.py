@@ -1,15 +1,18 @@
-"""The Kalman estimators' model: pantograph + anti-alias filters + force model.
+"""The Kalman estimators' model: pantograph + sensor front end + force model + offsets.
 
-Continuous states ``s = [x, xf_1, xf_2, g]``: the pantograph ``x`` (2N,
+Continuous states ``s = [x, xf_1, xf_2, g, b]``: the pantograph ``x`` (2N,
 relative to the static equilibrium under F0), the sensor's anti-alias filter
-on each of the two measured channels (``xf_i``, ``aa_order`` states each;
-:func:`estimators._sensor.sensor_chain`; none without a sensor or with
-``aa_order = 0``) and the force model ``g`` whose first state is the force
-deviation ``p = P - F0``::
+on each of the two measured channels (``xf_i``, ``aa_order`` states each,
+plus ``ac_order`` for an AC-coupled sensor's high-pass;
+:func:`estimators._sensor.sensor_chain`; none without a sensor or without
+either filter) and the force model ``g`` whose first state is the force
+deviation ``p = P - F0``, then optionally one offset ``b_i`` per channel
+(a DC-coupled sensor's unknown offset)::
 
     x'    = A x + B p
     xf_i' = Af xf_i + Bf (C_i x + D_i p) + Bf e_i      (e_i: the noise floor below)
     g'    = Ag g + Lg w,      E[w w'] = qg δ
+    b_i'  = w_i,              E[w_i w_i'] = qb_i δ  (offsets; in channel i's measurement)
 
 discretised exactly at ``dt`` (:func:`~estimators._kalman_design.van_loan`).
 The measurements are the filter outputs ``Cf xf_i`` (or ``C_i x + D_i p``
@@ -35,6 +38,24 @@ Modelling choices
   linearly into its filter, the force is not a random walk). Measured effect
   on the steady-state force std (seed, default sensor): 4.073 N at 1e-2 vs
   4.073 N at 1e-3 and 4.082 N at 1e-1.
+* **Offsets** (``bias_corner``): one random-walk state per channel, added to
+  the measurement after the anti-alias filter, of intensity
+  ``(2π bias_corner)² var dt`` (:func:`offset_walk`: the offset estimate
+  then follows the channel's content below about ``bias_corner``, whatever
+  the noise and rate); wide prior std :data:`BIAS_PRIOR_STD`, independent
+  of the pantograph's state. None for an AC-coupled sensor, whose coupling
+  blocks the offset. What is identifiable: the offsets are observable from
+  the accelerations (the PBH test without the dummy row leaves exactly one
+  unobservable direction at z = 1, the force mean, with no offset
+  component), but a force parabola ``p = κ t²/2`` gives the constant
+  accelerations ``κ (c_{N-1}, c_N)``, ``c_i`` the static compliance of mass
+  ``i`` (its static deflection per unit force; ``tests/test_bias.py``):
+  an offset pair along ``(c_{N-1}, c_N)`` is told from a quadratically
+  growing force only by the force prior (the dummy, the Matérn model). On
+  ``seed`` ``c_{N-1}/c_N = 0.03`` (soft head spring), so that direction is
+  nearly "an offset on the head channel"; on a 4 s record switched on
+  mid-run the smoother misplaces it by about 0.01 m/s² and the force error
+  is a slow trend (``benchmarks/bench_bias.py`` measures what it costs).
 * **Wide prior**: :func:`augmented_model` with ``prior_force`` returns the
   stationary covariance of the same chain with the force model replaced by
   a stable one (the model's own for the Matérn force; a mean-reverting
@@ -52,11 +73,20 @@ from plant import Pantograph
 from plant.sensors import Accelerometer
 
 from ._kalman_design import stationary_covariance, van_loan
-from ._sensor import antialias_ss, noise_variance, sensor_chain
+from ._sensor import front_end_ss, noise_variance, sensor_chain
 
 #: Noise floor on each anti-alias filter input, as a fraction of the channel's
 #: measurement-noise std at the filter output (see the module docstring).
 FLOOR_FRACTION = 1e-2
+#: Std of each channel's offset in the wide prior of the first sample (m/s²):
+#: ten times a common MEMS zero-g offset (10 mg). A larger offset (a gravity
+#: left in a channel) is still found from the first samples, which weigh
+#: 1 / noise_rms² each; a wider prior changed no score measured (10 m/s²
+#: gave the same as 1 m/s² on the EN 50318 replay) but costs round-off in the
+#: SI-unit reference loops.
+BIAS_PRIOR_STD = 1.0
+#: Default bandwidth of the offset states (Hz); see the module docstring.
+BIAS_CORNER = 0.03
 
 
 @dataclass(frozen=True)
@@ -81,6 +111,8 @@ class AugmentedModel:
         Number of anti-alias filter states (both channels), after the pantograph's.
     prior : ndarray or None
         Wide prior covariance of the first sample (stationary covariance), if asked.
+    n_bias : int
+        Number of channel-offset states (0 or 2); they come last.
     """
 
     a: np.ndarray
@@ -94,6 +126,13 @@ class AugmentedModel:
     n_plant: int
     n_filter: int = 0
     prior: np.ndarray | None = None
+    n_bias: int = 0
+
+    @property
+    def bias_slice(self) -> slice:
+        """Indices of the channel-offset states (empty without them)."""
+        size = self.a.shape[0]
+        return slice(size - self.n_bias, size)
 
 
 def channel_variance(sensor: Accelerometer | None, acc_noise_std: float | None) -> np.ndarray:
@@ -105,7 +144,9 @@ def channel_variance(sensor: Accelerometer | None, acc_noise_std: float | None) 
 
 def augmented_model(model: Pantograph, dt: float, *, force_a, force_g, force_qc,
                     sensor: Accelerometer | None, acc_noise_std: float | None,
-                    dummy_std: float | None, prior_force=None) -> AugmentedModel:
+                    dummy_std: float | None, prior_force=None,
+                    bias_corner: float | None = None,
+                    bias_prior_std: float = BIAS_PRIOR_STD) -> AugmentedModel:
     """Pantograph + anti-alias filters + force model, exactly discretised.
 
     Parameters
@@ -128,6 +169,28 @@ def augmented_model(model: Pantograph, dt: float, *, force_a, force_g, force_qc,
     prior_force : array_like, shape (r, r), optional
         Stable force dynamics for the wide prior: the prior is the stationary
         covariance of the chain with ``force_a`` replaced by it (same noise).
+    bias_corner : float or None
+        ``None``: no offset states. A positive value (Hz) appends one offset
+        per channel, a random walk ``b_i' = w_i`` added to the channel's
+        measurement after the anti-alias filter (where the sensor adds it),
+        of intensity ``q_i = (2π bias_corner)² var_i dt`` (:func:`offset_walk`):
+        the bandwidth of a random walk tracked in white noise of variance
+        ``var_i`` per sample is ``sqrt(q_i / (var_i dt))``, so the offset
+        estimate follows the channel's content below about ``bias_corner``
+        whatever the noise and the rate. Must be positive: a constant offset
+        (no walk) is a marginal mode no process noise reaches, and the
+        steady-state filter would not be stable. Ignored for an AC-coupled
+        sensor (``sensor.ac_order > 0``): its coupling blocks the offset, so
+        the record has none (:mod:`plant.sensors`).
+    bias_prior_std : float
+        Std of each offset in the wide prior (m/s²), independent of the
+        pantograph's state (:data:`BIAS_PRIOR_STD`).
+
+    Returns
+    -------
+    AugmentedModel
+        States ``[x, xf_1, xf_2, g, b_1, b_2]`` (the offsets only with
+        ``bias_corner``).
     """
     a, b, c, d = model.matrices()
     n0 = a.shape[0]
@@ -143,32 +206,85 @@ def augmented_model(model: Pantograph, dt: float, *, force_a, force_g, force_qc,
     aa[:n, n] = b2[:, 0]
     aa[n:, n:] = fa
     var = channel_variance(sensor, acc_noise_std)
-    n_in = 1 + (2 if nf else 0)
+    n_in = 1 + (2 if nf and sensor.aa_order else 0)
     g = np.zeros((size, n_in))
     g[n:, 0] = fg[:, 0]
     qc = np.zeros((n_in, n_in))
     qc[0, 0] = float(force_qc)
-    if nf:  # noise floor on each filter input (module docstring)
-        af, bf, cf = antialias_ss(sensor)
+    if nf and sensor.aa_order:  # noise floor on each filter input (module docstring)
+        af, bf, cf, _ = front_end_ss(sensor)
         gain2 = (cf @ linalg.solve_continuous_lyapunov(af, -bf @ bf.T) @ cf.T).item()
         per = nf // 2
         for i in range(2):
             g[n0 + i * per:n0 + (i + 1) * per, 1 + i] = bf[:, 0]
             qc[1 + i, 1 + i] = FLOOR_FRACTION ** 2 * var[i] / gain2
-    f, q = van_loan(aa, g, qc, dt)
-    h = np.zeros((2, size))
-    h[:, :n] = c2
-    h[:, n] = d2[:, 0]
-    rdiag = list(var)
-    if dummy_std is not None:
-        row = np.zeros((1, size))
-        row[0, model.n - 1], row[0, model.n - 2] = 1.0, -1.0  # y_N - y_{N-1}
-        h = np.vstack([h, row])
-        rdiag.append(float(dummy_std) ** 2)
     prior = None
     if prior_force is not None:
         ap = aa.copy()
         ap[n:, n:] = np.atleast_2d(np.asarray(prior_force, dtype=float))
         prior = stationary_covariance(ap, g, qc)
+    h = np.zeros((2, size))
+    h[:, :n] = c2
+    h[:, n] = d2[:, 0]
+    nb = 0
+    if bias_corner is not None and not (sensor is not None and sensor.ac_order):
+        aa, g, qc, h, prior = _with_offsets(aa, g, qc, h, prior,
+                                            offset_walk(bias_corner, var, dt),
+                                            float(bias_prior_std))
+        nb = 2
+    f, q = van_loan(aa, g, qc, dt)
+    rdiag = list(var)
+    if dummy_std is not None:
+        row = np.zeros((1, aa.shape[0]))
+        row[0, model.n - 1], row[0, model.n - 2] = 1.0, -1.0  # y_N - y_{N-1}
+        h = np.vstack([h, row])
+        rdiag.append(float(dummy_std) ** 2)
     return AugmentedModel(a=aa, g=g, qc=qc, h=h, f=f, q=q, r=np.diag(rdiag), force_index=n,
-                          n_plant=n0, n_filter=nf, prior=prior)
+                          n_plant=n0, n_filter=nf, prior=prior, n_bias=nb)
+
+
+def offset_walk(corner: float, var, dt: float) -> np.ndarray:
+    """Random-walk intensity per channel (m/s²/√s) of an offset tracked up to ``corner``.
+
+    A random walk of intensity ``q`` observed in white noise of variance
+    ``var`` per sample of ``dt`` (continuous intensity ``var dt``) is tracked
+    by the steady-state Kalman filter with a first-order bandwidth of
+    ``sqrt(q / (var dt))`` rad/s (the scalar continuous Riccati equation), so
+    ``sqrt(q) = 2π corner sqrt(var dt)``.
+
+    Parameters
+    ----------
+    corner : float
+        Bandwidth of the offset estimate (Hz), positive.
+    var : array_like
+        Measurement-noise variance per channel (m²/s⁴).
+    dt : float
+        Sample time (s).
+
+    Returns
+    -------
+    ndarray
+        ``2π corner sqrt(var dt)`` per channel.
+    """
+    corner = float(corner)
+    if not corner > 0 or not np.isfinite(corner):
+        raise ValueError(f"bias_corner must be positive (Hz), got {corner!r}")
+    return 2.0 * np.pi * corner * np.sqrt(np.asarray(var, dtype=float) * dt)
+
+
+def _with_offsets(a, g, qc, h, prior, walk_std, prior_std: float):
+    """Append a random-walk offset per measured channel (see :func:`augmented_model`)."""
+    if not prior_std > 0 or not np.isfinite(prior_std):
+        raise ValueError(f"bias_prior_std must be positive (m/s²), got {prior_std!r}")
+    size, m = a.shape[0], h.shape[0]
+    nw = g.shape[1]
+    a2 = np.zeros((size + m, size + m))
+    a2[:size, :size] = a
+    g2 = np.zeros((size + m, nw + m))
+    g2[:size, :nw] = g
+    g2[size:, nw:] = np.eye(m)
+    qc2 = linalg.block_diag(qc, np.diag(np.broadcast_to(walk_std, (m,)) ** 2))
+    h2 = np.hstack([h, np.eye(m)])
+    if prior is not None:  # the offsets are independent of the pantograph's motion
+        prior = linalg.block_diag(prior, prior_std ** 2 * np.eye(m))
+    return a2, g2, qc2, h2, prior

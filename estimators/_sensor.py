@@ -18,6 +18,13 @@ the force, or Van Loan with a force model) then carries the filter's lag.
 :func:`noise_variance` is the per-channel variance of the measurement noise
 the data sheet implies (white noise plus the uniform rounding error
 ``q² / 12``). Bias is not on a data sheet and is not used.
+
+An AC-coupled (IEPE) sensor adds its high-pass after the anti-alias filter
+(:func:`ac_coupling_ss`, order ``ac_order``, corner ``ac_corner_hz``);
+:func:`front_end_ss` is the series of the two, one channel's whole analogue
+front end, and :func:`sensor_chain` puts it on every channel. Its states
+carry the coupling's memory of the slow acceleration, so the high-pass is in
+the model exactly as the lag is.
 """
 
 from __future__ import annotations
@@ -80,6 +87,61 @@ def antialias_ss(sensor: Accelerometer) -> tuple[np.ndarray, np.ndarray, np.ndar
     return a, b, c
 
 
+def ac_coupling_ss(sensor: Accelerometer):
+    """Continuous state space ``(Ah, Bh, Ch, Dh)`` of one channel's AC coupling.
+
+    Parameters
+    ----------
+    sensor : plant.sensors.Accelerometer
+        The sensor; ``ac_order = 0`` (DC-coupled) gives empty matrices and
+        ``Dh = 1``.
+
+    Returns
+    -------
+    Ah, Bh, Ch, Dh : ndarray
+        Butterworth high-pass of order ``ac_order`` at ``ac_corner_hz``
+        (scipy's analogue prototype; its corner is a few tenths of a hertz,
+        so the companion form's entries stay O(1)); ``Dh = 1``.
+    """
+    from scipy import signal
+
+    n = sensor.ac_order
+    if n == 0:
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
+    num, den = signal.butter(n, 2.0 * np.pi * sensor.ac_corner_hz, btype="highpass",
+                             analog=True)
+    a, b, c, d = signal.tf2ss(num, den)
+    return a, b, c, d
+
+
+def front_end_ss(sensor: Accelerometer):
+    """One channel's analogue front end: anti-alias filter, then the AC coupling.
+
+    Parameters
+    ----------
+    sensor : plant.sensors.Accelerometer
+        The sensor.
+
+    Returns
+    -------
+    A, B, C, D : ndarray
+        States ``[anti-alias (aa_order), coupling (ac_order)]``; ``D = 0``
+        with an anti-alias filter (strictly proper), ``1`` without one.
+    """
+    af, bf, cf = antialias_ss(sensor)
+    ah, bh, ch, dh = ac_coupling_ss(sensor)
+    na, nh = af.shape[0], ah.shape[0]
+    a = np.zeros((na + nh, na + nh))
+    a[:na, :na] = af
+    a[na:, na:] = ah
+    if na == 0:
+        return ah, bh, ch, dh
+    a[na:, :na] = bh @ cf
+    b = np.vstack([bf, np.zeros((nh, 1))])
+    c = np.hstack([dh @ cf, ch])
+    return a, b, c, np.zeros((1, 1))
+
+
 def sensor_chain(a, b, c, d, sensor: Accelerometer | None):
     """Pantograph plus anti-alias filters on every output channel.
 
@@ -89,18 +151,20 @@ def sensor_chain(a, b, c, d, sensor: Accelerometer | None):
         Continuous pantograph model ``x' = a x + b p``, ``y = c x + d p``
         (``Pantograph.matrices()``), ``m`` output channels.
     sensor : plant.sensors.Accelerometer or None
-        ``None`` or ``aa_order = 0``: the model is returned unchanged.
+        ``None``, or neither an anti-alias filter nor an AC coupling: the
+        model is returned unchanged.
 
     Returns
     -------
     a2, b2, c2, d2 : ndarray
         The chain from ``p`` to the filtered outputs; states ``[x, xf_1, ...,
-        xf_m]``; ``d2`` is zero when there is a filter.
+        xf_m]`` (:func:`front_end_ss` per channel); ``d2`` is zero when there
+        is an anti-alias filter.
     """
     a, b, c, d = (np.atleast_2d(np.asarray(v, dtype=float)) for v in (a, b, c, d))
-    if sensor is None or sensor.aa_order == 0:
+    if sensor is None or (sensor.aa_order == 0 and sensor.ac_order == 0):
         return a, b, c, d
-    af, bf, cf = antialias_ss(sensor)
+    af, bf, cf, df = front_end_ss(sensor)
     n, m, nf = a.shape[0], c.shape[0], af.shape[0]
     size = n + m * nf
     a2 = np.zeros((size, size))
@@ -114,7 +178,8 @@ def sensor_chain(a, b, c, d, sensor: Accelerometer | None):
         a2[sl, :n] = bf @ c[i:i + 1]
         b2[sl] = bf @ d[i:i + 1]
         c2[i, sl] = cf[0]
-    return a2, b2, c2, np.zeros_like(d)
+        c2[i, :n] = df[0, 0] * c[i]
+    return a2, b2, c2, df[0, 0] * d
 
 
 def noise_variance(sensor: Accelerometer | None, channels: int = 2,

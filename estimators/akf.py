@@ -61,6 +61,21 @@ whole segment through the tuned intensity (the conformance causality check,
 which changes a 3 s record after 1.5 s, passes with the 1 s default). A
 record shorter than 1 s is refused.
 
+Offsets
+-------
+``bias_corner`` (Hz) adds one random-walk offset state per channel
+(:mod:`estimators._kalman_model`: what is and is not identifiable), the
+offset estimated with the force. Off by default for this causal filter: at
+a switch-on it knows nothing of the offset, and in the first seconds an
+offset on the head channel is confounded with a slowly growing force, so
+the states remove any offset but about double the bias-free error on the
+study's records switched on 2 s before the window (the cost and the
+offsets' effect without them are printed by ``benchmarks/bench_bias.py``).
+De-bias a DC-coupled sensor at standstill (its mean at rest is its offset)
+or switch the states on for offsets of 0.5 m/s² and more. An AC-coupled
+sensor (``ac_order > 0``) has no offset; its coupling's states are in the
+model like the anti-alias filter's.
+
 References
 ----------
 Lourens, E., Reynders, E., De Roeck, G., Degrande, G., Lombaert, G. (2012).
@@ -90,6 +105,21 @@ force's standard deviation (25-40 N in EN 50367 terms), so the dummy only
 pins the drift the accelerations cannot see. Expressing the default through
 ``k_N`` keeps it meaningful across presets whose head springs differ by a
 factor 44 (160 N/m in ``seed`` to 7000 N/m in ``benchmark-3mass``).
+
+The intensity follows the declared noise: the model's random-walk std is
+``force_rw_std × σ / NOISE_REFERENCE``, ``σ`` the declared noise std (the
+data sheet's, or ``acc_noise_std``; the mean over the channels), so the
+ratio of force to measurement intensity, and with it the filter's
+bandwidth, is the one chosen on the 0.05 m/s² tuning records whatever the
+sensor. The random walk is a bandwidth knob, not a model of the force:
+told a 0.5 m/s² sensor with the intensity held fixed, the filter's gain fell
+with the larger R and it lagged (sensors study: 0.218 against 0.125 not
+told). Chosen on the tuning records ``synthetic_training(model, 1e-3,
+seed=0, 1, 2)`` of the three presets at 0.2 and 0.5 m/s², over the
+exponents 0, 1, 2 of ``σ / NOISE_REFERENCE`` in the intensity variance
+(std scaling 1, √, linear): linear was best on all six (``akf`` mean 0.130 /
+0.185 on ``seed`` against 0.157 / 0.251 held fixed) and neutral for
+``akf-rts`` (within 0.001). At the default sensor nothing changes.
 
 ``tuning = "training"`` (the parameters as given). Measured with
 ``benchmarks/bench_tuning.py`` (EN 50318 replay at 50 / 150 / 300 km/h,
@@ -160,9 +190,10 @@ Known failure modes
 - A random walk is a poor model of a band-limited force: too small a
   ``force_rw_std`` lags the force, too large a one passes accelerometer noise
   times the head mass.
-- Accelerometer bias: a constant offset on the head channel enters the force
-  estimate through the direct feedthrough (m_N times the bias) until the
-  dummy pulls it back.
+- Accelerometer bias (with the default ``bias_corner=None``): a constant
+  offset on the head channel enters the force estimate through the direct
+  feedthrough (m_N times the bias) and as a growing trend until the dummy
+  pulls it back (see Offsets).
 """
 
 from __future__ import annotations
@@ -174,11 +205,16 @@ from plant import validate as check
 from plant.sensors import Accelerometer
 
 from . import _kalman, _tuning
-from ._kalman_model import AugmentedModel, augmented_model
+from ._kalman_model import AugmentedModel, augmented_model, channel_variance
+from ._sensor import DEFAULT_NOISE_RMS
 from .base import Estimate, ForceEstimator, NotFittedError, TrainingData, check_accelerations
 
 __all__ = ["AugmentedKalmanFilter", "AugmentedModel", "random_walk_model",
            "likelihood_model", "DUMMY_FORCE", "PRIOR_FORCE_STD", "METHODS"]
+
+#: Accelerometer noise std (m/s²) at which ``force_rw_std`` is the model's
+#: intensity: the noise of the tuning records (see Defaults).
+NOISE_REFERENCE = DEFAULT_NOISE_RMS
 
 #: Dummy-measurement default, as a force: ``dummy_std = DUMMY_FORCE / k_N``.
 DUMMY_FORCE = 200.0
@@ -191,7 +227,8 @@ PRIOR_FORCE_STD = 50.0
 def random_walk_model(model: Pantograph, dt: float, *, force_rw_std: float,
                       acc_noise_std: float | None, dummy_std: float | None,
                       sensor: Accelerometer | None = None,
-                      prior: bool = False) -> AugmentedModel:
+                      prior: bool = False,
+                      bias_corner: float | None = None) -> AugmentedModel:
     """The AKF model: pantograph (+ anti-alias filters) + random-walk force.
 
     Parameters
@@ -216,17 +253,26 @@ def random_walk_model(model: Pantograph, dt: float, *, force_rw_std: float,
         first-order Gauss-Markov force with std :data:`PRIOR_FORCE_STD` and
         the same intensity (correlation time ``2 σ² / q``: over times short
         against it the two forces have the same increments).
+    bias_corner : float or None
+        Bandwidth (Hz) of one random-walk offset state per channel; ``None``:
+        no offset states (:func:`estimators._kalman_model.augmented_model`).
+
+    Returns
+    -------
+    AugmentedModel
     """
     q = float(force_rw_std) ** 2
     tau = 2.0 * PRIOR_FORCE_STD ** 2 / q
     return augmented_model(model, dt, force_a=[[0.0]], force_g=[[1.0]], force_qc=q,
                            sensor=sensor, acc_noise_std=acc_noise_std, dummy_std=dummy_std,
-                           prior_force=[[-1.0 / tau]] if prior else None)
+                           prior_force=[[-1.0 / tau]] if prior else None,
+                           bias_corner=bias_corner)
 
 
 def likelihood_model(model: Pantograph, dt: float, *, force_rw_std: float,
                      acc_noise_std: float | None,
-                     sensor: Accelerometer | None = None) -> AugmentedModel:
+                     sensor: Accelerometer | None = None,
+                     bias_corner: float | None = None) -> AugmentedModel:
     """The model whose likelihood ``tuning="record"`` maximises over ``force_rw_std``.
 
     The accelerations alone cannot see a random walk's mean (the pair is not
@@ -250,17 +296,20 @@ def likelihood_model(model: Pantograph, dt: float, *, force_rw_std: float,
         Noise std of both channels (m/s²); ``None``: the sensor's data sheet.
     sensor : Accelerometer, optional
         Its anti-alias filter states go into the model.
+    bias_corner : float or None
+        Offset states as in :func:`random_walk_model` (observable from the
+        accelerations alone, so the pair stays detectable without the dummy).
 
     Returns
     -------
     AugmentedModel
-        With its stationary prior.
+        With its stationary prior (the offsets' part: ``BIAS_PRIOR_STD``).
     """
     q = float(force_rw_std) ** 2
     pole = [[-q / (2.0 * PRIOR_FORCE_STD ** 2)]]
     return augmented_model(model, dt, force_a=pole, force_g=[[1.0]], force_qc=q,
                            sensor=sensor, acc_noise_std=acc_noise_std, dummy_std=None,
-                           prior_force=pole)
+                           prior_force=pole, bias_corner=bias_corner)
 
 
 #: Values of the ``method`` parameter.
@@ -289,7 +338,10 @@ class AugmentedKalmanFilter(ForceEstimator):
     Parameters
     ----------
     force_rw_std : float
-        Random-walk intensity of the force deviation (N/sqrt(s)).
+        Random-walk intensity of the force deviation (N/sqrt(s)) at the
+        reference noise :data:`NOISE_REFERENCE` (0.05 m/s²); the model's
+        intensity is ``force_rw_std`` times the declared noise std over it
+        (see Defaults).
     acc_noise_std : float or None
         Accelerometer white-noise std, both channels (m/s²). ``None``: from
         the sensor's data sheet given to ``fit`` (noise and quantisation), or
@@ -317,6 +369,13 @@ class AugmentedKalmanFilter(ForceEstimator):
         least :data:`estimators._tuning.MIN_TUNING_S`. For ``akf`` the
         estimate after the segment is causal; before its end it depends on
         the whole segment through the tuned intensity.
+    bias_corner : float or None
+        Bandwidth (Hz) of the per-channel offset states (a random walk of
+        intensity ``(2π bias_corner)² var dt``,
+        :func:`estimators._kalman_model.offset_walk`); ``None``: no offset
+        states (the default: see "Offsets" above for why the causal filter
+        leaves them off; :data:`estimators._kalman_model.BIAS_CORNER` is the
+        bandwidth the offline estimators use).
 
     Attributes
     ----------
@@ -350,13 +409,15 @@ class AugmentedKalmanFilter(ForceEstimator):
 
     def __init__(self, force_rw_std: float = 50.0, acc_noise_std: float | None = None,
                  dummy_std: float | None = None, method: str = "fast", tuning="training",
-                 tuning_segment_s: float | None = RECORD_SEGMENT_S):
+                 tuning_segment_s: float | None = RECORD_SEGMENT_S,
+                 bias_corner: float | None = None):
         self.force_rw_std = force_rw_std
         self.acc_noise_std = acc_noise_std
         self.dummy_std = dummy_std
         self.method = method
         self.tuning = tuning
         self.tuning_segment_s = tuning_segment_s
+        self.bias_corner = bias_corner
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
@@ -364,6 +425,9 @@ class AugmentedKalmanFilter(ForceEstimator):
         if self.acc_noise_std is not None:
             check.positive("acc_noise_std", self.acc_noise_std)
         check.choice("method", self.method, METHODS)
+        if self.bias_corner is not None:
+            check.below_nyquist("bias_corner", check.positive("bias_corner", self.bias_corner),
+                                dt)
         tuning = _tuning.check_tuning(self.tuning, HYPERPARAMETERS)
         _tuning.check_segment(self.tuning_segment_s)
         dummy = None if self.dummy_std is None else check.positive("dummy_std", self.dummy_std)
@@ -384,10 +448,17 @@ class AugmentedKalmanFilter(ForceEstimator):
         self.dummy_std_ = dummy
         self.acc_noise_var_ = np.diag(self.augmented_.r)[:2].copy()
 
+    def _noise_scale(self, sensor) -> float:
+        """Declared noise std over the reference :data:`NOISE_REFERENCE` (see Defaults)."""
+        r = None if self.acc_noise_std is None else float(self.acc_noise_std)
+        return float(np.sqrt(np.mean(channel_variance(sensor, r)))) / NOISE_REFERENCE
+
     def _design(self, model, dt, sensor, *, force_rw_std, dummy_std):
         r = None if self.acc_noise_std is None else float(self.acc_noise_std)
+        force_rw_std = force_rw_std * self._noise_scale(sensor)
         aug = random_walk_model(model, dt, force_rw_std=force_rw_std, acc_noise_std=r,
-                                dummy_std=dummy_std, sensor=sensor, prior=True)
+                                dummy_std=dummy_std, sensor=sensor, prior=True,
+                                bias_corner=self.bias_corner)
         return aug, _kalman.SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r,
                                                      prior=aug.prior, smoother=self._smoother)
 
@@ -428,9 +499,13 @@ class AugmentedKalmanFilter(ForceEstimator):
                                      _tuning.check_segment(self.tuning_segment_s))
         r = None if self.acc_noise_std is None else float(self.acc_noise_std)
 
+        scale = self._noise_scale(self.sensor_)
+
         def loglik(theta):
-            aug = likelihood_model(self.model_, self.dt_, force_rw_std=theta["force_rw_std"],
-                                   acc_noise_std=r, sensor=self.sensor_)
+            aug = likelihood_model(self.model_, self.dt_,
+                                   force_rw_std=theta["force_rw_std"] * scale,
+                                   acc_noise_std=r, sensor=self.sensor_,
+                                   bias_corner=self.bias_corner)
             ss = _kalman.SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r, prior=aug.prior,
                                                   smoother=False)
             return ss.log_likelihood(seg)

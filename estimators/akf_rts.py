@@ -29,6 +29,21 @@ sensor, 0.095 / 0.117 not told (the smoother cannot undo a lag it does not
 know of); switched on 2 s before the report window 0.006 / 0.004, mean errors
 within 0.1 N of the at-rest start's.
 
+Offsets
+-------
+By default (``bias_corner = 0.03`` Hz) the model carries one random-walk
+offset state per channel (:mod:`estimators._kalman_model`, which says what
+is identifiable): offline, the whole record determines the offset, and an
+unknown offset then leaves the estimate. Its price is on clean records:
+the force's slow content, which an offset on the head channel can mimic,
+is lost. On the study's records switched on 2 s before the window that
+costs up to 3x the bias-free error at 300 km/h (0.008 to 0.023 there),
+against 30-650x that a 0.1-0.5 m/s² offset costs without the states; on
+the conformance suite's 12 s records it costs nothing. A bias walk faster
+than the 0.03 Hz bandwidth follows (``benchmarks/bench_bias.py`` prints
+all of it). An AC-coupled sensor has no offset: no offset states, the
+coupling's states instead.
+
 References
 ----------
 Rauch, H. E., Tung, F., Striebel, C. T. (1965). Maximum likelihood estimates
@@ -83,6 +98,7 @@ records of 4-5 s the dynamic NRMSE rises from 0.004 / 0.002 at rest to
 
 from __future__ import annotations
 
+from ._kalman_model import BIAS_CORNER
 from .akf import METHODS, AugmentedKalmanFilter
 
 #: ``tuning="record"``: leading segment tuned on (s); offline, so longer than
@@ -117,6 +133,9 @@ class AugmentedKalmanSmoother(AugmentedKalmanFilter):
     tuning_segment_s : float or None
         Seconds at the start of the record that ``"record"`` tuning uses
         (``None``: the whole record; a shorter record is used whole).
+    bias_corner : float or None
+        Bandwidth (Hz) of the per-channel offset states, as in
+        :class:`estimators.akf.AugmentedKalmanFilter`; ``None``: none.
 
     Attributes
     ----------
@@ -138,7 +157,8 @@ class AugmentedKalmanSmoother(AugmentedKalmanFilter):
 
     def __init__(self, force_rw_std: float = 50.0, acc_noise_std: float | None = None,
                  dummy_std: float | None = None, method: str = "fast", tuning="training",
-                 tuning_segment_s: float | None = RECORD_SEGMENT_S):
+                 tuning_segment_s: float | None = RECORD_SEGMENT_S,
+                 bias_corner: float | None = BIAS_CORNER):
         super().__init__(force_rw_std=force_rw_std, acc_noise_std=acc_noise_std,
                          dummy_std=dummy_std, method=method, tuning=tuning,
-                         tuning_segment_s=tuning_segment_s)
+                         tuning_segment_s=tuning_segment_s, bias_corner=bias_corner)

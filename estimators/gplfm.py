@@ -22,8 +22,25 @@ outputs, the chain discretised exactly with the Matérn force,
 :mod:`estimators._kalman_model`) and the noise is the data sheet's
 (``noise_rms²`` + ``q²/12``) unless ``acc_noise_std`` is given (0.05 m/s²
 without a sensor). The Matérn model is mean-reverting (its poles are
-at ``-λ``), so no dummy measurement is needed: the augmented pair is
-observable (checked in the tests by the PBH rank at every eigenvalue).
+at ``-λ``), so the augmented pair is observable without a dummy
+measurement (checked in the tests by the PBH rank at every eigenvalue).
+
+Why the dummy anyway: observable is not well determined. The force's slow
+part reaches the accelerations through a double zero at s = 0, and the
+Matérn prior leaves it free (flat power below ``1/ℓ``), so the smoothed
+estimate wandered slowly: on the EN 50318 replay at 300 km/h (``seed``,
+switched on 2 s before the window, ℓ and σ_f fixed at the 1 kHz fit) the
+window error was almost all a linear trend (1.24 N of std, 0.08 N
+detrended). The wander grew with the sample rate — dynamic NRMSE 0.036 /
+0.100 / 0.187 at 1 / 2 / 5 kHz with the hyperparameters held fixed (0.132
+at 5 kHz with its own fit), the fast path equal to filterpy's loop there to
+1e-8 N — so neither the per-rate fit nor the discretisation (exact) nor
+the training record was the cause: a finer sampling weighs the mid-band
+accelerations more and the free slow part less. ``akf-rts`` on the same
+records did not move (0.0033 / 0.0035 / 0.0031): its dummy pins the slow
+part. With the same dummy row in the smoother (``dummy_force``, 200 N /
+``k_N`` as ``akf``; not in the likelihood, whose pair needs none) gplfm
+scored 0.0043 / 0.0036 / 0.0018 at 1 / 2 / 5 kHz.
 
 The hyperparameters ``(ℓ, σ_f)`` are fitted by maximum likelihood on a
 training record: the exact innovation log-likelihood of the accelerations
@@ -56,10 +73,24 @@ plus a closed-form correction for the prior (``method="fast"``, see
 :mod:`estimators._kalman_smoother`); ``method="filterpy"`` runs filterpy's
 loop from the same prior and ``rts_smoother`` on the same model.
 
-Measured on the EN 50318 replay (``benchmarks/scenarios.py``, 250 / 300
+Without the dummy row and the offset states (the design before them),
+measured on the EN 50318 replay (``benchmarks/scenarios.py``, 250 / 300
 km/h, ``seed`` pantograph, default sensor): dynamic NRMSE 0.031 / 0.022 told
 the sensor, 0.100 / 0.120 not told; switched on 2 s before the report window
-0.053 / 0.048 (mean errors within 0.4 N and 1 N of the at-rest start's).
+0.053 / 0.048. ``benchmarks/bench_bias.py`` measures the present design.
+
+Offsets
+-------
+By default (``bias_corner = 0.03`` Hz) the model carries one random-walk
+offset state per channel, as ``akf-rts`` (:mod:`estimators._kalman_model`
+says what is identifiable); the hyperparameters are fitted by the
+likelihood of the same model. With the dummy row the offsets' price on
+clean records is small (on the study's records switched on 2 s before the
+window: 1.1x at 100 and 300 km/h, 2.6x at 200 km/h where the bias-free
+error is 0.006), against 20-400x that a 0.1-0.5 m/s² offset costs without
+the states; a bias walk faster than the 0.03 Hz bandwidth follows
+(``benchmarks/bench_bias.py`` prints all of it). An AC-coupled sensor: no
+offset states, the coupling's states.
 
 References
 ----------
@@ -165,8 +196,8 @@ from plant import validate as check
 from plant.sensors import Accelerometer
 
 from . import _kalman, _tuning
-from ._kalman_model import AugmentedModel, augmented_model
-from .akf import METHODS
+from ._kalman_model import BIAS_CORNER, AugmentedModel, augmented_model
+from .akf import DUMMY_FORCE, METHODS
 from .base import Estimate, ForceEstimator, NotFittedError, TrainingData, check_accelerations
 
 #: Seed of the synthetic training record used when ``fit`` gets no training data.
@@ -231,7 +262,9 @@ def matern_state_space(nu: float, length_scale: float, force_std: float):
 def latent_force_model(model: Pantograph, dt: float, *, nu: float, length_scale: float,
                        force_std: float, acc_noise_std: float | None,
                        sensor: Accelerometer | None = None,
-                       prior: bool = False) -> AugmentedModel:
+                       prior: bool = False,
+                       bias_corner: float | None = None,
+                       dummy_std: float | None = None) -> AugmentedModel:
     """Pantograph (+ anti-alias filters) augmented with a Matérn force, discretised exactly.
 
     ``prior=True`` also returns the wide prior of the first sample: the
@@ -254,6 +287,12 @@ def latent_force_model(model: Pantograph, dt: float, *, nu: float, length_scale:
         Its anti-alias filter states go into the model.
     prior : bool
         Also compute the wide prior.
+    bias_corner : float or None
+        Bandwidth (Hz) of one random-walk offset state per channel; ``None``:
+        none (:func:`estimators._kalman_model.augmented_model`).
+    dummy_std : float or None
+        Std (m) of a dummy zero measurement of the head-suspension
+        deflection, as in :mod:`estimators.akf`; ``None``: no dummy row.
 
     Returns
     -------
@@ -261,8 +300,8 @@ def latent_force_model(model: Pantograph, dt: float, *, nu: float, length_scale:
     """
     fg, lg, qg = matern_state_space(nu, length_scale, force_std)
     return augmented_model(model, dt, force_a=fg, force_g=lg, force_qc=qg, sensor=sensor,
-                           acc_noise_std=acc_noise_std, dummy_std=None,
-                           prior_force=fg if prior else None)
+                           acc_noise_std=acc_noise_std, dummy_std=dummy_std,
+                           prior_force=fg if prior else None, bias_corner=bias_corner)
 
 
 class GaussianProcessLatentForce(ForceEstimator):
@@ -304,6 +343,14 @@ class GaussianProcessLatentForce(ForceEstimator):
         Seconds at the start of the record that ``"record"`` tuning uses
         (``None``: the whole record); at least
         :data:`estimators._tuning.MIN_TUNING_S`.
+    bias_corner : float or None
+        Bandwidth (Hz) of the per-channel offset states (as in
+        :class:`estimators.akf.AugmentedKalmanFilter`); ``None``: none.
+    dummy_force : float or None
+        Dummy zero measurement of the head-suspension deflection with std
+        ``dummy_force / k_N`` (N; default :data:`estimators.akf.DUMMY_FORCE`,
+        200 N, as ``akf``) in the smoother, not in the likelihood; ``None``:
+        none (the model without it). See "Why the dummy" above.
 
     Attributes
     ----------
@@ -335,7 +382,9 @@ class GaussianProcessLatentForce(ForceEstimator):
     def __init__(self, nu: float = 2.5, length_scale: float | None = None,
                  force_std: float | None = None, acc_noise_std: float | None = None,
                  training_seed: int = TRAINING_SEED, method: str = "fast",
-                 tuning="training", tuning_segment_s: float | None = RECORD_SEGMENT_S):
+                 tuning="training", tuning_segment_s: float | None = RECORD_SEGMENT_S,
+                 bias_corner: float | None = BIAS_CORNER,
+                 dummy_force: float | None = DUMMY_FORCE):
         self.nu = nu
         self.length_scale = length_scale
         self.force_std = force_std
@@ -344,13 +393,18 @@ class GaussianProcessLatentForce(ForceEstimator):
         self.method = method
         self.tuning = tuning
         self.tuning_segment_s = tuning_segment_s
+        self.bias_corner = bias_corner
+        self.dummy_force = dummy_force
 
     # ------------------------------------------------------------------ fit
     def _design(self, model, dt, length_scale, force_std, smoother=True, sensor=None):
+        # the likelihood designs (smoother=False) leave the dummy row out: it is not data
         noise = None if self.acc_noise_std is None else float(self.acc_noise_std)
+        dummy = (None if self.dummy_force is None or not smoother
+                 else float(self.dummy_force) / model.stiffness[-1])
         aug = latent_force_model(model, dt, nu=self.nu, length_scale=length_scale,
                                  force_std=force_std, acc_noise_std=noise, sensor=sensor,
-                                 prior=True)
+                                 prior=True, bias_corner=self.bias_corner, dummy_std=dummy)
         return aug, _kalman.SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r,
                                                      prior=aug.prior, smoother=smoother)
 
@@ -362,6 +416,11 @@ class GaussianProcessLatentForce(ForceEstimator):
             check.positive("acc_noise_std", self.acc_noise_std)
         check.choice("method", self.method, METHODS)
         check.integer("training_seed", self.training_seed, 0)
+        if self.bias_corner is not None:
+            check.below_nyquist("bias_corner", check.positive("bias_corner", self.bias_corner),
+                                dt)
+        if self.dummy_force is not None:
+            check.positive("dummy_force", self.dummy_force)
         fixed_l = None if self.length_scale is None else check.positive("length_scale",
                                                                         self.length_scale)
         fixed_s = None if self.force_std is None else check.positive("force_std",
@@ -492,10 +551,11 @@ class GaussianProcessLatentForce(ForceEstimator):
             aug, ss = self._design(self.model_, self.dt_, p["length_scale"], p["force_std"],
                                    sensor=self.sensor_)
         i, n = aug.force_index, aug.n_plant
+        z = acc if aug.h.shape[0] == 2 else np.column_stack([acc, np.zeros(acc.shape[0])])
         if check.choice("method", self.method, METHODS) == "fast":
-            x, var = ss.smooth(acc, index=i, columns=[*range(n), i])  # plant states, force
+            x, var = ss.smooth(z, index=i, columns=[*range(n), i])  # plant states, force
             return Estimate(force=static_force + x[:, n], states=x[:, :n], variance=var)
-        _, _, x, p = ss.reference(acc, smoother=True)
+        _, _, x, p = ss.reference(z, smoother=True)
         var = p[:, i, i].copy()
         return Estimate(force=static_force + x[:, i], states=np.ascontiguousarray(x[:, :n]),
                         variance=var)

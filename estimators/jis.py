@@ -90,6 +90,10 @@ estimate of the switch-on state along (v1, v2),
 filter's own response; the measured trade-off of the corner is in
 :mod:`estimators.uio`).
 
+Offsets: as :mod:`estimators.uio` (``bias_corner``: the exact offset
+responses of this filter in the same causal least squares, with
+forgetting; off by default, for the same measured reason and cost).
+
 The sensor: why the anti-alias filter is *not* in the model
 -----------------------------------------------------------
 The sound Kalman-family design would carry the filter's states (4 per
@@ -139,9 +143,11 @@ from plant.sensors import Accelerometer
 from ._decoupling import (
     BUTTERWORTH_DAMPING,
     decoupled_system,
+    forgetting_factor,
     kalman_split,
     leak_target,
     marginal_chain,
+    offset_responses,
     startup_correction,
     startup_responses,
 )
@@ -264,6 +270,11 @@ class JointInputStateEstimator(ForceEstimator):
         The record may start mid-run (default True): least-squares estimate
         of the switch-on state along the marginal pair
         (:func:`estimators._decoupling.startup_correction`), as in ``uio``.
+    bias_corner : float or None
+        Unknown accelerometer offsets, estimated as in ``uio`` (exact offset
+        regressors in the same causal least squares, exponential forgetting
+        at this corner, Hz); ``None``: no offset estimate. Default
+        :data:`estimators._decoupling.BIAS_CORNER`.
 
     Attributes
     ----------
@@ -294,12 +305,13 @@ class JointInputStateEstimator(ForceEstimator):
     }
 
     def __init__(self, corner=0.05, leak_damping=BUTTERWORTH_DAMPING, acc_noise_std=None,
-                 process_noise=0.0, unknown_start=True):
+                 process_noise=0.0, unknown_start=True, bias_corner=None):
         self.corner = corner
         self.leak_damping = leak_damping
         self.acc_noise_std = acc_noise_std
         self.process_noise = process_noise
         self.unknown_start = unknown_start
+        self.bias_corner = bias_corner
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
@@ -310,6 +322,9 @@ class JointInputStateEstimator(ForceEstimator):
         check.non_negative("process_noise", self.process_noise)
         if not isinstance(self.unknown_start, (bool, np.bool_)):
             raise ValueError(f"unknown_start must be True or False, got {self.unknown_start!r}")
+        if self.bias_corner is not None:
+            check.below_nyquist("bias_corner", check.positive("bias_corner", self.bias_corner),
+                                dt)
         self._design_on(model, dt, sensor)
 
     def _design_on(self, model, dt, sensor):
@@ -359,8 +374,15 @@ class JointInputStateEstimator(ForceEstimator):
         filt = LinearFilter.from_discrete(f, ell, np.zeros_like(ell), h, j)
         out = filt.run(compensate(acc, self.lead_alpha_))
         p = out[:, 0]
+        resp = []
         if self.unknown_start:
-            p = startup_correction(p, startup_responses(f, h[:1], self.chain_, acc.shape[0],
-                                                        self.dt_))
+            resp.append(startup_responses(f, h[:1], self.chain_, acc.shape[0], self.dt_))
+        if self.bias_corner is not None:
+            resp.append(offset_responses(
+                lambda u: filt.run(compensate(u, self.lead_alpha_))[:, 0],
+                acc.shape[0], acc.shape[1], self.dt_))
+        if resp:
+            p = startup_correction(p, np.vstack(resp),
+                                   forgetting_factor(self.bias_corner, self.dt_))
         # no variance: P^d leaves out the biases that dominate the error (module docstring)
         return Estimate(force=static_force + p, states=out[:, 1:])

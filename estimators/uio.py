@@ -96,6 +96,22 @@ with the LS start -- the best settled accuracy short of 0.03 Hz, whose bias
 sensitivity is 3x worse. De-bias the accelerations first: the offset is
 13 N per 0.01 m/s² on a_N.
 
+Offsets
+-------
+A constant offset ``b`` on the accelerations adds ``Σ b_i r_i[k]`` to the
+force estimate, ``r_i`` the observer's exact response to a unit offset on
+channel i from the first sample (:func:`estimators._decoupling.offset_responses`;
+the leak turns it into a slowly settling force offset, 13 N per 0.01 m/s²
+on a_N, above). With ``bias_corner`` (Hz) those responses join the
+switch-on regressors of the causal least squares, which weighs the past
+with an exponential forgetting at ``bias_corner`` so that a slow walk is
+followed; the offsets then leave the estimate. Off by default: in the
+first seconds after a switch-on an offset on the head channel is
+confounded with slow force (:mod:`estimators._kalman_model` says which
+combination), the fit removes that force too, and the bias-free error
+on the study's records rises about 2.4x (``benchmarks/bench_bias.py``).
+De-bias the accelerations first (a DC-coupled sensor's mean at standstill).
+
 The sensor
 ----------
 The method has no place for the anti-alias filter's states: with the
@@ -148,9 +164,11 @@ from plant.sensors import Accelerometer
 from ._decoupling import (
     BUTTERWORTH_DAMPING,
     decoupled_system,
+    forgetting_factor,
     kalman_split,
     leak_target,
     marginal_chain,
+    offset_responses,
     raised_damping,
     startup_correction,
     startup_responses,
@@ -182,6 +200,13 @@ class UnknownInputObserver(ForceEstimator):
         (:func:`estimators._decoupling.startup_correction`). ``False``
         starts the observer at the F0 equilibrium and leaves the switch-on
         error to the leak (4.5 s time constant at the default corner).
+    bias_corner : float or None
+        Unknown accelerometer offsets (see "Offsets" in the module
+        docstring): the offset of each channel is estimated with the
+        switch-on state by the same causal least squares, with exponential
+        forgetting at this corner (Hz) so that a slow bias walk is followed.
+        ``None``: no offset estimate (and no forgetting). Default
+        :data:`estimators._decoupling.BIAS_CORNER`.
 
     Attributes
     ----------
@@ -206,12 +231,13 @@ class UnknownInputObserver(ForceEstimator):
     }
 
     def __init__(self, corner=0.05, leak_damping=BUTTERWORTH_DAMPING, poles=None,
-                 min_damping=0.7, unknown_start=True):
+                 min_damping=0.7, unknown_start=True, bias_corner=None):
         self.corner = corner
         self.leak_damping = leak_damping
         self.poles = poles
         self.min_damping = min_damping
         self.unknown_start = unknown_start
+        self.bias_corner = bias_corner
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
@@ -219,6 +245,9 @@ class UnknownInputObserver(ForceEstimator):
         check.positive("leak_damping", self.leak_damping)
         if not isinstance(self.unknown_start, (bool, np.bool_)):
             raise ValueError(f"unknown_start must be True or False, got {self.unknown_start!r}")
+        if self.bias_corner is not None:
+            check.below_nyquist("bias_corner", check.positive("bias_corner", self.bias_corner),
+                                dt)
         self._design_on(model, dt, sensor)
 
     def _design_on(self, model, dt, sensor):
@@ -263,9 +292,17 @@ class UnknownInputObserver(ForceEstimator):
         filt = LinearFilter.from_continuous(f, g, h, j, self.dt_)
         out, states = filt.run(compensate(acc, self.lead_alpha_), states=True)
         p = out[:, 0]
+        resp = []
         if self.unknown_start and self.corner > 0:
             from scipy.linalg import expm
 
-            resp = startup_responses(expm(f * self.dt_), h, self.chain_, acc.shape[0], self.dt_)
-            p = startup_correction(p, resp)
+            resp.append(startup_responses(expm(f * self.dt_), h, self.chain_, acc.shape[0],
+                                          self.dt_))
+        if self.bias_corner is not None:
+            resp.append(offset_responses(
+                lambda u: filt.run(compensate(u, self.lead_alpha_))[:, 0],
+                acc.shape[0], acc.shape[1], self.dt_))
+        if resp:
+            p = startup_correction(p, np.vstack(resp),
+                                   forgetting_factor(self.bias_corner, self.dt_))
         return Estimate(force=static_force + p, states=states)

@@ -25,6 +25,20 @@ turns it into what a data logger records, in this order:
    noise** ``noise_rms`` per channel from a seeded ``numpy`` Generator, and
    **quantisation** to multiples of ``quantisation``.
 
+**AC coupling** (``ac_order > 0``, IEPE / piezoelectric sensors): the
+sensor's electronics high-pass the signal, an analogue Butterworth high-pass
+of order ``ac_order`` and corner ``ac_corner_hz`` (a few tenths of a hertz on
+common IEPE accelerometers; first order, a coupling capacitor, on most),
+after the anti-alias filter, discretised exactly like it (FOH) at the truth
+rate and started in its steady state (a constant input gives zero output).
+The offset sits before the coupling, in the element and its amplifier, so a
+constant ``bias`` never reaches the record (the sensor has been powered long
+enough for the coupling to settle); the bias walk does, high-passed by the
+same filter discretised at the sample rate and started at rest at the first
+sample. DC-coupled sensors (MEMS, ``ac_order = 0``, the default) pass the
+offset through unchanged. The noise is that of the logger, after the
+coupling.
+
 The anti-alias filter delays the signal. At low frequency the group delay of
 an order-n Butterworth with cutoff f_c is ``1 / (2π f_c sin(π / 2n))``:
 1.66 ms (1.7 samples at 1 kHz) for the defaults, i.e. 3.0° of phase at 5 Hz
@@ -70,9 +84,11 @@ def _per_channel(name: str, value, k: int) -> np.ndarray:
     return arr
 
 
-def _antialias_sos(order: int, cutoff_hz: float, truth_rate: float) -> np.ndarray:
+def _antialias_sos(order: int, cutoff_hz: float, truth_rate: float,
+                   btype: str = "lowpass") -> np.ndarray:
     """Analogue Butterworth discretised exactly for a linearly interpolated input (FOH)."""
-    z, p, k = signal.butter(order, 2 * np.pi * cutoff_hz, analog=True, output="zpk")
+    z, p, k = signal.butter(order, 2 * np.pi * cutoff_hz, btype=btype, analog=True,
+                            output="zpk")
     ad, bd, cd, dd, _ = signal.cont2discrete(signal.zpk2ss(z, p, k), 1.0 / truth_rate,
                                              method="foh")
     return signal.zpk2sos(*signal.ss2zpk(ad, bd, cd, dd))
@@ -157,6 +173,12 @@ class Accelerometer:
     quantisation : float or None
         Quantisation step (m/s²); values are rounded to the nearest multiple.
         ``None`` (default) means no quantisation.
+    ac_order : int
+        Order of the AC coupling's Butterworth high-pass; 0 (default): a
+        DC-coupled sensor (MEMS). IEPE sensors: 1 (a coupling capacitor).
+    ac_corner_hz : float or None
+        Corner (-3 dB) of the AC coupling (Hz), required when ``ac_order >
+        0`` and below the anti-alias cutoff; ``None`` otherwise.
     """
 
     rate_hz: float = 1000.0
@@ -166,6 +188,8 @@ class Accelerometer:
     bias: float | tuple[float, ...] = 0.0
     bias_walk: float = 0.0
     quantisation: float | None = None
+    ac_order: int = 0
+    ac_corner_hz: float | None = None
 
     def __post_init__(self):
         rate = float(check.positive_array("rate_hz", self.rate_hz))
@@ -199,6 +223,27 @@ class Accelerometer:
                     f"quantisation must be a scalar or None, got {self.quantisation!r}"
                 )
             object.__setattr__(self, "quantisation", float(q))
+        self._check_ac(rate)
+
+    def _check_ac(self, rate: float) -> None:
+        order = self.ac_order
+        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or not (
+            0 <= order <= 4
+        ):
+            raise InputError(f"ac_order must be an integer in 0..4, got {order!r}")
+        object.__setattr__(self, "ac_order", int(order))
+        if order == 0:
+            if self.ac_corner_hz is not None:
+                raise InputError("ac_corner_hz needs ac_order >= 1 (0 is a DC-coupled sensor)")
+            return
+        if self.ac_corner_hz is None:
+            raise InputError("ac_order >= 1 needs ac_corner_hz (the AC coupling's corner, Hz)")
+        fc = float(check.positive_array("ac_corner_hz", self.ac_corner_hz))
+        top = self.cutoff_hz if self.aa_order else rate / 2
+        if fc >= top:
+            raise InputError(f"ac_corner_hz must be below {top:g} Hz (the anti-alias cutoff "
+                             f"or the Nyquist rate), got {fc!r}")
+        object.__setattr__(self, "ac_corner_hz", fc)
 
     # ---------------------------------------------------------------- helpers
     @classmethod
@@ -273,12 +318,16 @@ class Accelerometer:
         return self._filter(acc, truth_rate)
 
     def _filter(self, acc: np.ndarray, truth_rate: float) -> np.ndarray:
-        if self.aa_order == 0:
-            return acc.copy()
-        sos = _antialias_sos(self.aa_order, self.cutoff_hz, truth_rate)
-        zi = signal.sosfilt_zi(sos)
-        zi = zi.reshape(zi.shape + (1,) * (acc.ndim - 1)) * acc[0]
-        return signal.sosfilt(sos, acc, axis=0, zi=zi)[0]
+        out = acc.copy()
+        if self.aa_order:
+            out = _steady_sosfilt(_antialias_sos(self.aa_order, self.cutoff_hz, truth_rate),
+                                  out)
+        if self.ac_order:
+            out = _steady_sosfilt(self._ac_sos(truth_rate), out)
+        return out
+
+    def _ac_sos(self, rate: float) -> np.ndarray:
+        return _antialias_sos(self.ac_order, self.ac_corner_hz, rate, btype="highpass")
 
     # ---------------------------------------------------------------- measure
     def measure(self, t, acc, rng, *, start_index: int = 0) -> SensorRecord:
@@ -325,10 +374,15 @@ class Accelerometer:
         y = self._filter(acc, truth_rate)[idx]
         shape = y.shape
         y = y + bias + noise_rms * gen.standard_normal(shape)
+        if self.ac_order:
+            y = y - bias  # blocked by the coupling (see the module docstring)
         if self.bias_walk > 0:
             steps = gen.standard_normal(shape) * (self.bias_walk * np.sqrt(self.dt))
             steps[0] = 0.0
-            y = y + np.cumsum(steps, axis=0)
+            walk = np.cumsum(steps, axis=0)
+            if self.ac_order:
+                walk = signal.sosfilt(self._ac_sos(self.rate_hz), walk, axis=0)
+            y = y + walk
         if self.quantisation is not None:
             y = self.quantisation * np.round(y / self.quantisation)
         ts = t[idx]
@@ -358,6 +412,13 @@ class Accelerometer:
             raise InputError(f"x must have {t.size} samples like t, got shape {x.shape}")
         idx = self.sample_indices(t)
         return t[idx], x[idx]
+
+
+def _steady_sosfilt(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``sosfilt`` started in the steady state of a constant input ``x[0]``."""
+    zi = signal.sosfilt_zi(sos)
+    zi = zi.reshape(zi.shape + (1,) * (x.ndim - 1)) * x[0]
+    return signal.sosfilt(sos, x, axis=0, zi=zi)[0]
 
 
 def _check_record(t, acc) -> tuple[np.ndarray, np.ndarray]:

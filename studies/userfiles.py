@@ -58,7 +58,7 @@ COLUMN_GUESSES: dict[str, tuple[str, ...]] = {
 _PANTOGRAPH_REQUIRED = ("masses", "stiffness", "damping", "static_force")
 _PANTOGRAPH_OPTIONAL = ("name", "note", "uncertainty")
 _SENSOR_REQUIRED = ("rate_hz", "antialias", "noise_rms")
-_SENSOR_OPTIONAL = ("quantisation", "name")
+_SENSOR_OPTIONAL = ("quantisation", "name", "ac_coupling")
 _ANTIALIAS_KEYS = ("type", "order", "cutoff_hz")
 _ANTIALIAS_TYPES = ("butterworth", "none")
 
@@ -188,6 +188,17 @@ def _antialias(table, rate_hz: float, where: str) -> tuple[int, float | None]:
     return order, _numbers(cutoff, "cutoff_hz", f"{where} [antialias]")[0]
 
 
+def _ac_coupling(table, where: str) -> tuple[int, float | None]:
+    """``(ac_order, ac_corner_hz)`` from the optional ``[ac_coupling]`` table (IEPE sensors)."""
+    if not isinstance(table, dict):
+        raise InputError(f"{where}: ac_coupling must be a table ([ac_coupling]), got {table!r}")
+    _check_keys(table, ("order", "corner_hz"), (), f"{where} [ac_coupling]")
+    order = table["order"]
+    if isinstance(order, bool) or not isinstance(order, int) or order < 1:
+        raise InputError(f"{where} [ac_coupling]: order must be an integer >= 1, got {order!r}")
+    return order, _numbers(table["corner_hz"], "corner_hz", f"{where} [ac_coupling]")[0]
+
+
 def load_sensor(path) -> Accelerometer:
     """Read an accelerometer data sheet from a TOML file.
 
@@ -198,8 +209,10 @@ def load_sensor(path) -> Accelerometer:
         (``"butterworth"``, the only filter the sensor model has, or
         ``"none"``), ``order`` (0 for none) and ``cutoff_hz``; ``noise_rms``
         (m/s², one value or one per channel, frame then head); optional
-        ``quantisation`` (m/s²) and ``name``. Bias is not a data-sheet value
-        and is not accepted.
+        ``quantisation`` (m/s²) and ``name``; an optional ``[ac_coupling]``
+        table (IEPE sensors: the Butterworth high-pass of their electronics)
+        with ``order`` and ``corner_hz``. Bias is not a data-sheet value and
+        is not accepted.
 
     Returns
     -------
@@ -222,9 +235,11 @@ def load_sensor(path) -> Accelerometer:
         raise InputError(f"{where}: noise_rms must be one value or two (frame, head), "
                          f"got {table['noise_rms']!r}")
     quant = table.get("quantisation")
+    ac = _ac_coupling(table["ac_coupling"], where) if "ac_coupling" in table else (0, None)
     try:
         return Accelerometer(
             rate_hz=rate[0], aa_order=order, aa_cutoff_hz=cutoff,
+            ac_order=ac[0], ac_corner_hz=ac[1],
             noise_rms=noise[0] if len(noise) == 1 else noise,
             quantisation=None if quant is None else _numbers(quant, "quantisation", where)[0])
     except InputError as exc:

@@ -41,31 +41,44 @@ PLUGIN_DIR = Path(__file__).resolve().parent / "plugin_example"
 #: estimator and scored record: "<preset>" is the in-distribution record
 #: (fitted without a sensor), "ood:<preset>" the catenary-like mid-run record
 #: through the default sensor (fitted with it), "+10%" with the all-+10 %
-#: truth. Each bound is at most 1.3x the value measured (in the comment).
+#: truth, "bias:<preset>" what an unknown offset (0.1 m/s² and a 0.01 m/s²/√s
+#: walk, not told) adds on the catenary-like record. Each bound is at most 1.3x
+#: the value measured (in the comment).
 THRESHOLDS: dict[str, dict[str, float]] = {
     # measured 2026-12-15 in record order: seed, benchmark-3mass, ood:seed, ood:seed+10%,
     # ood:benchmark-3mass, ood:benchmark-3mass+10%; bounds = floor(1.3 x measured).
-    # measured 0.4386, 0.4484, 0.4622, 0.4505, 0.4666, 0.4539
+    # measured 0.4386, 0.4484, 0.4622, 0.4505, 0.4666, 0.4539; bias (2026-12-17): 0.0071, 0.1939
     "inertial": {"seed": 0.570, "benchmark-3mass": 0.582, "ood:seed": 0.600,
-        "ood:seed+10%": 0.585, "ood:benchmark-3mass": 0.606, "ood:benchmark-3mass+10%": 0.590},
-    # measured 0.1401, 0.3518, 0.1926, 0.1927, 0.2708, 0.2668
+        "ood:seed+10%": 0.585, "ood:benchmark-3mass": 0.606, "ood:benchmark-3mass+10%": 0.590,
+        "bias:seed": 0.009, "bias:benchmark-3mass": 0.252},
+    # measured 0.1401, 0.3518, 0.1926, 0.1927, 0.2708, 0.2668; bias (2026-12-17): 0.1800, 0.5905
     "luenberger-pso": {"seed": 0.182, "benchmark-3mass": 0.457, "ood:seed": 0.250,
-        "ood:seed+10%": 0.250, "ood:benchmark-3mass": 0.352, "ood:benchmark-3mass+10%": 0.346},
-    # measured 0.0425, 0.0698, 0.0888, 0.1229, 0.1093, 0.1358
+        "ood:seed+10%": 0.250, "ood:benchmark-3mass": 0.352, "ood:benchmark-3mass+10%": 0.346,
+        "bias:seed": 0.234, "bias:benchmark-3mass": 0.767},
+    # measured 0.0425, 0.0698, 0.0888, 0.1229, 0.1093, 0.1358; bias (2026-12-17): 2.5126, 0.0599
     "akf": {"seed": 0.055, "benchmark-3mass": 0.090, "ood:seed": 0.115, "ood:seed+10%": 0.159,
-        "ood:benchmark-3mass": 0.142, "ood:benchmark-3mass+10%": 0.176},
-    # measured 0.0422, 0.0416, 0.0293, 0.0960, 0.0259, 0.0946
-    "akf-rts": {"seed": 0.054, "benchmark-3mass": 0.054, "ood:seed": 0.038, "ood:seed+10%": 0.124,
-        "ood:benchmark-3mass": 0.033, "ood:benchmark-3mass+10%": 0.123},
-    # measured 0.0343, 0.0100, 0.0154, 0.0932, 0.0074, 0.0920
-    "gplfm": {"seed": 0.044, "benchmark-3mass": 0.012, "ood:seed": 0.020, "ood:seed+10%": 0.121,
-        "ood:benchmark-3mass": 0.009, "ood:benchmark-3mass+10%": 0.119},
-    # measured 0.0803, 0.0813, 0.0780, 0.1066, 0.0621, 0.0951
+        "ood:benchmark-3mass": 0.142, "ood:benchmark-3mass+10%": 0.176,
+        "bias:seed": 3.266, "bias:benchmark-3mass": 0.077},
+    # re-measured 2026-12-17 with the offset states (bias_corner default):
+    # 0.0723, 0.0528, 0.0178, 0.0930, 0.0306, 0.0961; bias: 0.0421, 0.0575
+    "akf-rts": {"seed": 0.093, "benchmark-3mass": 0.068, "ood:seed": 0.023,
+        "ood:seed+10%": 0.120, "ood:benchmark-3mass": 0.039,
+        "ood:benchmark-3mass+10%": 0.124, "bias:seed": 0.054,
+        "bias:benchmark-3mass": 0.074},
+    # re-measured 2026-12-17 with the offset states and the dummy row (defaults):
+    # 0.0669, 0.0497, 0.0233, 0.0942, 0.0270, 0.0954; bias: 0.0422, 0.0582
+    "gplfm": {"seed": 0.086, "benchmark-3mass": 0.064, "ood:seed": 0.030,
+        "ood:seed+10%": 0.122, "ood:benchmark-3mass": 0.035,
+        "ood:benchmark-3mass+10%": 0.124, "bias:seed": 0.054,
+        "bias:benchmark-3mass": 0.075},
+    # measured 0.0803, 0.0813, 0.0780, 0.1066, 0.0621, 0.0951; bias (2026-12-17): 1.8014, 2.4634
     "uio": {"seed": 0.104, "benchmark-3mass": 0.105, "ood:seed": 0.101, "ood:seed+10%": 0.138,
-        "ood:benchmark-3mass": 0.080, "ood:benchmark-3mass+10%": 0.123},
-    # measured 0.0804, 0.0808, 0.0765, 0.1107, 0.0636, 0.1009
+        "ood:benchmark-3mass": 0.080, "ood:benchmark-3mass+10%": 0.123,
+        "bias:seed": 2.341, "bias:benchmark-3mass": 3.202},
+    # measured 0.0804, 0.0808, 0.0765, 0.1107, 0.0636, 0.1009; bias (2026-12-17): 1.6810, 0.0667
     "jis": {"seed": 0.104, "benchmark-3mass": 0.105, "ood:seed": 0.099, "ood:seed+10%": 0.143,
-        "ood:benchmark-3mass": 0.082, "ood:benchmark-3mass+10%": 0.131},
+        "ood:benchmark-3mass": 0.082, "ood:benchmark-3mass+10%": 0.131,
+        "bias:seed": 2.185, "bias:benchmark-3mass": 0.086},
 }
 
 BUILTINS = ("luenberger-pso", "akf", "akf-rts", "gplfm", "uio", "jis", "inertial")
@@ -101,7 +114,7 @@ def test_registered_plugin_contract(name):
 def test_thresholds_cover_every_builtin_and_record():
     assert set(THRESHOLDS) == set(BUILTINS) and set(BUILTINS) <= set(NAMES)
     h = Harness(InertialCorrection)
-    records = set(h.record_names("nominal")) | set(h.record_names("ood"))
+    records = {r for kind in ("nominal", "ood", "bias") for r in h.record_names(kind)}
     for name, bounds in THRESHOLDS.items():
         assert set(bounds) == records, name
 
@@ -472,6 +485,21 @@ class HidesSensorUse(InertialCorrection):
         return Estimate(force=out)
 
 
+class DriftsWithOffset(InertialCorrection):
+    """Adds 700 N per m/s² of the head acceleration low-passed at 0.05 Hz (order 2).
+
+    A dynamic acceleration barely passes (its low-pass is about ω_c² times
+    the head displacement); a constant offset does, as a 5-s rise.
+    """
+
+    def _estimate(self, acc, static_force):
+        from scipy import signal
+
+        out = super()._estimate(acc, static_force).force
+        sos = signal.butter(2, 0.05, fs=1.0 / self.dt_, output="sos")
+        return Estimate(force=out + 700.0 * signal.sosfilt(sos, acc[:, 1]))
+
+
 class SwallowsSensor(InertialCorrection):
     """Drops the sensor argument instead of letting the base class check it."""
 
@@ -541,11 +569,13 @@ BROKEN: dict[type, set[str]] = {
     MutatesTraining: {"no_input_mutation"},
     MutatesAcc: {"no_input_mutation"},
     ShortOutput: {"output_length_finite", "online_is_causal", "nominal_accuracy",
-                  "ood_accuracy"},
-    NaNOutput: {"output_length_finite", "prior_shift", "nominal_accuracy", "ood_accuracy"},
+                  "ood_accuracy", "bias_robustness"},
+    NaNOutput: {"output_length_finite", "prior_shift", "nominal_accuracy", "ood_accuracy",
+                "bias_robustness"},
     SensorTagLies: {"sensor_contract"},
     HidesSensorUse: {"sensor_contract"},
     SwallowsSensor: {"sensor_contract"},
+    DriftsWithOffset: {"bias_robustness"},
     # its sensor fit differs by chance too, and so does the twin's design from the fit's
     RandomFit: {"deterministic", "sensor_contract", "with_model_reproduces",
                 "with_model_redesigns"},

@@ -230,19 +230,23 @@ def test_fast_path_equals_filterpy(name, preset, records, fitted):
     fast_est = fitted(name, preset)
     rec = records[preset]
     acc = rec.acc[:N_COMPARE]
-    slow_est = CLASSES[name](method="filterpy").fit(Pantograph.preset(preset), DT)
+    slow_est = CLASSES[name](method="filterpy", bias_corner=fast_est.bias_corner).fit(
+        Pantograph.preset(preset), DT)
     fast = fast_est.estimate(acc, rec.static_force)
     slow = slow_est.estimate(acc, rec.static_force)
     _assert_close(fast, slow, f"{name} on {preset}")
     if name == "akf-rts":  # the smoothed variance rises to the filtered one at the end
-        filt = fitted("akf", preset).estimate(acc, rec.static_force)
+        same = {"bias_corner": fast_est.bias_corner}  # the filter of the same model
+        filt = CLASSES["akf"](**same).fit(Pantograph.preset(preset), DT).estimate(
+            acc, rec.static_force)
         assert slow.variance[-1] == pytest.approx(filt.variance[-1], rel=1e-9)
         assert slow.variance[N_COMPARE // 2] < 0.9 * slow.variance[-1]
 
 
 def test_gplfm_fast_path_equals_filterpy(records):
     preset = "seed"
-    params = {"length_scale": 0.05, "force_std": 65.0}  # fixed: no ML fit needed here
+    # fixed: no ML fit needed here; offset states off: their exactness is in test_bias.py
+    params = {"length_scale": 0.05, "force_std": 65.0, "bias_corner": None}
     model = Pantograph.preset(preset)
     rec = records[preset]
     acc = rec.acc[:N_COMPARE]

@@ -98,8 +98,10 @@ def test_fast_path_equals_filterpy_with_sensor(name, preset, sensor):
     model = Pantograph.preset(preset)
     rec = synthetic_training(model, DT, seed=SCORE_SEED, sensor=sensor, duration=3.0)
     acc = rec.acc[:N_COMPARE]
-    fast = cls().fit(model, DT, sensor=sensor).estimate(acc, rec.static_force)
-    slow = cls(method="filterpy").fit(model, DT, sensor=sensor).estimate(acc, rec.static_force)
+    off = {"bias_corner": None}  # offset states: their filterpy agreement is in test_bias.py
+    fast = cls(**off).fit(model, DT, sensor=sensor).estimate(acc, rec.static_force)
+    slow = cls(method="filterpy", **off).fit(model, DT, sensor=sensor).estimate(
+        acc, rec.static_force)
     for field in ("force", "states", "variance"):
         a, b = getattr(fast, field), getattr(slow, field)
         scale = np.maximum(1.0, np.abs(b)) if field == "variance" else 1.0
@@ -111,7 +113,7 @@ def test_fast_path_equals_filterpy_with_sensor(name, preset, sensor):
 
 def test_gplfm_fast_path_equals_filterpy_with_sensor(sensor):
     model = Pantograph.preset("seed")
-    params = {"length_scale": 0.05, "force_std": 65.0}
+    params = {"length_scale": 0.05, "force_std": 65.0, "bias_corner": None}
     rec = synthetic_training(model, DT, seed=SCORE_SEED, sensor=sensor, duration=3.0)
     fast = GaussianProcessLatentForce(**params).fit(model, DT, sensor=sensor).estimate(
         rec.acc, rec.static_force)
@@ -158,7 +160,9 @@ def test_told_the_sensor_the_smoother_undoes_its_lag(sensor):
     rec = synthetic_training(model, DT, seed=SCORE_SEED, sensor=sensor, duration=8.0)
     scores = {}
     for told in (True, False):
-        est = AugmentedKalmanSmoother().fit(model, DT, sensor=sensor if told else None)
+        # the lag alone: offset states (the default) cost both alike on this 8 s record
+        est = AugmentedKalmanSmoother(bias_corner=None).fit(model, DT,
+                                                            sensor=sensor if told else None)
         out = est.estimate(rec.acc, rec.static_force)
         scores[told] = dynamic_nrmse(rec.force, out.force, DT, window=slice(2000, None))
     assert scores[True] < 0.7 * scores[False], scores

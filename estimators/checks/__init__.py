@@ -74,7 +74,8 @@ CHECKS: dict[str, Callable[[Harness], None]] = {
         numerics.check_rejects_non_finite, numerics.check_rejects_wrong_shape,
         numerics.check_rejects_bad_arguments, numerics.check_online_is_causal,
         numerics.check_prior_shift, accuracy.check_nominal_accuracy,
-        accuracy.check_ood_accuracy, twin.check_with_model_reproduces,
+        accuracy.check_ood_accuracy, accuracy.check_bias_robustness,
+        twin.check_with_model_reproduces,
         twin.check_with_model_leaves_original, twin.check_with_model_redesigns,
     )
 }

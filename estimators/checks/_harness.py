@@ -164,16 +164,19 @@ class Harness:
 
         ``"<preset>"`` for the in-distribution records (``kind="nominal"``),
         ``"ood:<preset>"`` and ``"ood:<preset>+10%"`` for the catenary-like
-        ones (``kind="ood"``).
+        ones (``kind="ood"``), ``"bias:<preset>"`` for the offset records
+        (``kind="bias"``).
 
         Parameters
         ----------
-        kind : {"nominal", "ood"}
+        kind : {"nominal", "ood", "bias"}
             Which records.
         """
         names = [m.name for m in self.accuracy_models]
         if kind == "nominal":
             return names
+        if kind == "bias":
+            return [f"bias:{n}" for n in names]
         return [f"ood:{n}{suffix}" for n in names for suffix in ("", "+10%")]
 
     def threshold(self, record_name: str) -> float:
@@ -308,6 +311,35 @@ class Harness:
             return dynamic_nrmse(force, out.force, self.dt, window=window)
 
         value = self._memo.get(("ood", model, perturbed), score, f"scoring on {name!r}")
+        self.scores[name] = value
+        return value
+
+    def bias_score(self, model: Pantograph) -> float:
+        """What an unknown accelerometer offset adds to the error, as a dynamic NRMSE.
+
+        The estimator, fitted on ``model`` with the default sensor (never
+        told the offset), estimates the offset record
+        (:func:`~estimators.checks.records.offset_record`) and the same
+        record without the offset; the score is the dynamic NRMSE of
+        ``truth + (P̂_offset - P̂_clean)`` against the truth: 0 for an
+        estimator the offset does not move.
+
+        Parameters
+        ----------
+        model : Pantograph
+            The nominal model (an :data:`ACCURACY_PRESETS` preset).
+        """
+        name = f"bias:{model.name}"
+
+        def score():
+            force, biased, window, clean = records.offset_record(model, self.dt)
+            est = self.fitted_on(model, sensor=True)
+            f0 = model.static_force
+            moved = (est.estimate(biased.copy(), f0, dt=self.dt).force
+                     - est.estimate(clean.copy(), f0, dt=self.dt).force)
+            return dynamic_nrmse(force, force + moved, self.dt, window=window)
+
+        value = self._memo.get(("bias", model), score, f"scoring on {name!r}")
         self.scores[name] = value
         return value
 

@@ -13,6 +13,10 @@ low-pass, then a window); the trivial ``P̂ = F0`` scores 1.0.
   head-suspension resonance the force is about the head mass times its
   acceleration, so the +10 % truth has a floor of about 0.1 no estimator can
   go below.
+* ``bias_robustness``: fitted with the default sensor, never told an offset;
+  what a 0.1 m/s² offset with a 0.01 m/s²/√s walk on the catenary-like
+  record adds to the error (:meth:`Harness.bias_score`), below per-estimator
+  bounds.
 """
 
 from __future__ import annotations
@@ -50,4 +54,22 @@ def check_ood_accuracy(h: Harness) -> None:
             thr = h.threshold(name)
             if not score < thr:
                 failures.append(f"dynamic NRMSE {score:.4f} on {name!r} >= {thr}")
+    assert not failures, "; ".join(failures)
+
+
+def check_bias_robustness(h: Harness) -> None:
+    """An unknown accelerometer offset moves the estimate by less than the bounds.
+
+    Parameters
+    ----------
+    h : Harness
+        The estimator class under test, with its cached fits and records.
+    """
+    failures = []
+    for model in h.accuracy_models:
+        name = f"bias:{model.name}"
+        score = h.bias_score(model)
+        thr = h.threshold(name)
+        if not score < thr:
+            failures.append(f"offset adds dynamic NRMSE {score:.4f} on {name!r} >= {thr}")
     assert not failures, "; ".join(failures)

@@ -19,6 +19,11 @@ run), both on seeds no estimator may train on:
   after the force began, so no estimator starts from the state it assumes.
   It is scored over :data:`OOD_WINDOW` (s after the switch-on), low-passed at
   20 Hz, with :func:`estimators.scoring.dynamic_nrmse`.
+* **Offset** (:func:`offset_record`): the catenary-like record with an
+  accelerometer offset added, constant (:data:`BIAS`, opposite signs on the
+  two channels) plus a random walk (:data:`BIAS_WALK`), as a MEMS sensor
+  gives it and no data sheet states; the estimator is told the default
+  sensor only.
 """
 
 from __future__ import annotations
@@ -48,6 +53,10 @@ OOD_DURATION = 12.0
 OOD_WINDOW = (2.0, 11.0)
 #: Parameter perturbation of the "perturbed" OOD record (all +10 %).
 OOD_PERTURBATION = 0.10
+#: Offset of the offset record (m/s², frame then head: 10 mg, a common MEMS
+#: zero-g offset) and its random walk (m/s²/√s).
+BIAS = (0.1, -0.1)
+BIAS_WALK = 0.01
 
 
 @functools.lru_cache(maxsize=8)
@@ -147,3 +156,32 @@ def catenary_like_record(model: Pantograph, dt: float, perturbed: bool) -> tuple
     for arr in (out_force, window):
         arr.setflags(write=False)
     return out_force, rec.acc, window, sensor
+
+
+@functools.lru_cache(maxsize=8)
+def offset_record(model: Pantograph, dt: float) -> tuple:
+    """The nominal catenary-like record with an unknown accelerometer offset.
+
+    Parameters
+    ----------
+    model : Pantograph
+        The nominal model.
+    dt : float
+        Sample time (s).
+
+    Returns
+    -------
+    force, acc, window :
+        As :func:`catenary_like_record` (nominal truth); ``acc`` with the
+        constant :data:`BIAS` and a :data:`BIAS_WALK` random walk starting at
+        it (seeded, independent of the record's noise).
+    acc_clean : ndarray, shape (n, 2)
+        The same accelerations without the offset.
+    """
+    force, acc, window, _ = catenary_like_record(model, dt, False)
+    rng = np.random.default_rng(np.random.SeedSequence([SCORING_SEED, 0xB1A5]))
+    steps = rng.standard_normal(acc.shape) * (BIAS_WALK * np.sqrt(dt))
+    steps[0] = 0.0
+    biased = acc + np.asarray(BIAS) + np.cumsum(steps, axis=0)
+    biased.setflags(write=False)
+    return force, biased, window, acc

@@ -1,0 +1,150 @@
+"""Unknown accelerometer offsets: every estimator before and after its bias handling.
+
+The scenario of the sensors study and of the EN 50318 replay: a coupled modal
+run of the EN 50318:2002 catenary with the EN 50318 reference pantograph
+drives the nominal ``seed`` pantograph; the logger is switched on ``LEAD_S``
+seconds before the report window; the estimators are told the sensor's data
+sheet (rate, anti-alias filter, noise), never its bias. Sensor cases: the
+default accelerometer, constant offsets of 0.1 and 0.5 m/s² on both
+channels (opposite signs, so neither a common nor a differential offset is
+favoured), and a random walk of ``WALK`` m/s²/√s on top of the 0.1 m/s²
+offset. Each cell is the median dynamic NRMSE over ``DRAWS`` noise draws
+(common random numbers across estimators and cases).
+
+"off" is the estimator with ``bias_corner=None`` (the model without offset
+states, as before this work), "on" with ``bias_corner=CORNER``; both are
+fitted and scored in the same run; estimators without the parameter
+(``inertial``, ``luenberger-pso``) get one row "-". The ratio columns are
+the targets: case score / bias-free score of the same variant (target
+<= 1.2), and on / off on the bias-free case (the cost of the offset
+handling, target <= 1.1).
+
+Usage::
+
+    python benchmarks/bench_bias.py [--speeds 100,200,300] [--draws 3]
+                                    [--estimators a,b] [--csv FILE]
+
+``make bench`` runs :func:`run` with one speed and one draw.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+LEAD_S = 2.0
+NOISE_SEED = 20261217
+WALK = 0.01  # m/s²/√s: bias random walk of the "walk" case
+CASES = {
+    "none": {},
+    "bias=0.1": {"bias": (0.1, -0.1)},
+    "bias=0.5": {"bias": (0.5, -0.5)},
+    "bias=0.1+walk": {"bias": (0.1, -0.1), "bias_walk": WALK},
+}
+CORNER = 0.03  # Hz: the offset bandwidth of the "on" variant
+
+
+def _variants(name):
+    """``[(label, params)]``: "off" (as before this work), "on"; one row without the parameter."""
+    import estimators
+
+    cls = estimators.get(name)
+    if "bias_corner" not in cls().get_params():
+        return cls, [("-", {})]
+    return cls, [("off", {"bias_corner": None}), ("on", {"bias_corner": CORNER})]
+
+
+def rows(speeds=(100.0, 200.0, 300.0), draws=3, names=None):
+    """One row per (speed, estimator, variant, case): median dynamic NRMSE over draws."""
+    from dataclasses import replace
+
+    import estimators
+    from estimators.scoring import dynamic_nrmse
+    from plant import Catenary, Pantograph
+    from plant.coupled import run
+    from plant.drive import measure, window_start_s
+    from plant.sensors import Accelerometer
+
+    cat = Catenary.preset("en50318-2002")
+    ref = Pantograph.preset("en50318-2mass")
+    model = Pantograph.preset("seed")
+    sensor = Accelerometer()
+    names = names or estimators.names()
+    records = {v: run(cat, ref, v) for v in speeds}
+    seeds = np.random.SeedSequence(NOISE_SEED).spawn(draws)
+    data = {(v, case, i): measure(rec, model, replace(sensor, **kw), seeds[i],
+                                  start=window_start_s(rec) - LEAD_S)
+            for v, rec in records.items() for case, kw in CASES.items()
+            for i in range(draws)}
+    for name in names:
+        cls, variants = _variants(name)
+        for variant, params in variants:
+            est = cls(**params).fit(model, sensor.dt, sensor=sensor)
+            for v in speeds:
+                for case in CASES:
+                    scores = []
+                    for i in range(draws):
+                        d = data[(v, case, i)]
+                        out = est.estimate(d.acc, d.static_force)
+                        scores.append(dynamic_nrmse(d.force, out.force, d.dt,
+                                                    window=d.in_window))
+                    yield {"speed_kmh": v, "estimator": name, "variant": variant,
+                           "case": case, "nrmse_dyn": float(np.median(scores))}
+
+
+def table(df):
+    """Wide table: NRMSE per case, case / bias-free ratios, after / before cost."""
+    import pandas as pd
+
+    wide = df.pivot_table(index=["estimator", "variant", "speed_kmh"], columns="case",
+                          values="nrmse_dyn")[list(CASES)]
+    ratio = wide.div(wide["none"], axis=0).drop(columns="none").add_prefix("x ")
+    out = pd.concat([wide, ratio], axis=1)
+    base = wide["none"].unstack("variant")
+    if "on" in base:
+        cost = (base["on"] / base["off"]).rename("on/off (none)")
+        out = out.join(cost, on=["estimator", "speed_kmh"])
+    return out
+
+
+def run():
+    """``make bench`` rows: 300 km/h, one draw; the worst case ratio per estimator and variant."""
+    import pandas as pd
+
+    df = pd.DataFrame(list(rows(speeds=(300.0,), draws=1)))
+    tab = table(df)
+    out = []
+    for (name, variant, _), row in tab.iterrows():
+        worst = max(row[c] for c in row.index if c.startswith("x "))
+        out.append({"benchmark": f"bias {name} {variant}", "metric": "worst case/bias-free",
+                    "value": float(worst), "unit": "x",
+                    "note": f"bias-free NRMSE {row['none']:.3f}; 300 km/h, 1 draw"})
+    return out
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--speeds", default="100,200,300", help="km/h, comma-separated")
+    parser.add_argument("--draws", type=int, default=3, help="noise draws per cell")
+    parser.add_argument("--estimators", default="all", help="names, comma-separated, or all")
+    parser.add_argument("--csv", help="also write the rows to this CSV file")
+    args = parser.parse_args(argv)
+    import pandas as pd
+
+    import estimators
+
+    names = estimators.names() if args.estimators == "all" else args.estimators.split(",")
+    speeds = [float(v) for v in args.speeds.split(",")]
+    df = pd.DataFrame(list(rows(speeds, args.draws, names)))
+    with pd.option_context("display.width", 250, "display.max_columns", 50):
+        print(table(df).round(3).to_string())
+    if args.csv:
+        df.to_csv(args.csv, index=False)
+    return 0
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    sys.exit(main())

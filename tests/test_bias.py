@@ -1,0 +1,202 @@
+"""Accelerometer offsets and AC coupling: plant, sensor model, estimator models."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import signal
+
+import estimators
+from estimators._kalman import SteadyStateKalman, pbh_measures
+from estimators._kalman_model import offset_walk
+from estimators._sensor import front_end_ss, sensor_chain
+from estimators.akf import random_walk_model
+from estimators.training import synthetic_training
+from plant import Pantograph
+from plant.sensors import Accelerometer
+from plant.validate import InputError
+
+IEPE = Accelerometer(ac_order=1, ac_corner_hz=0.3)
+
+
+# ------------------------------------------------------------------ plant side
+def test_ac_coupling_gain_and_phase_match_the_analogue_high_pass():
+    # a 2 Hz sine at 10 kHz through a 1st-order 0.3 Hz coupling (no anti-alias
+    # filter): after the transient, gain and phase of s/(s + wc) at 2 Hz; the
+    # FOH discretisation is exact for a piecewise-linear input, and a 2 Hz sine
+    # sampled at 10 kHz is linear between samples to 2e-7 relative
+    fs, f, fc = 10_000.0, 2.0, 0.3
+    t = np.arange(0, 40.0, 1 / fs)
+    x = np.sin(2 * np.pi * f * t)
+    sensor = Accelerometer(rate_hz=fs, aa_order=0, noise_rms=0.0, ac_order=1,
+                           ac_corner_hz=fc)
+    y = sensor.antialias(t, x)
+    h = 1j * f / (1j * f + fc)
+    want = np.abs(h) * np.sin(2 * np.pi * f * t + np.angle(h))
+    tail = t > 30.0  # transient exp(-2π fc t) < 1e-24
+    np.testing.assert_allclose(y[tail], want[tail], atol=1e-6)
+
+
+def test_ac_coupling_blocks_a_constant_offset_but_not_its_walk():
+    t = np.arange(0, 20.0, 1e-3)
+    zero = np.zeros((t.size, 2))
+    dc = Accelerometer(aa_order=0, noise_rms=0.0, bias=0.5)
+    ac = Accelerometer(aa_order=0, noise_rms=0.0, bias=0.5, ac_order=1, ac_corner_hz=0.3)
+    np.testing.assert_array_equal(dc.measure(t, zero, 1).acc, 0.5)
+    np.testing.assert_array_equal(ac.measure(t, zero, 1).acc, 0.0)
+    walk = Accelerometer(aa_order=0, noise_rms=0.0, bias_walk=0.05)
+    walk_ac = Accelerometer(aa_order=0, noise_rms=0.0, bias_walk=0.05, ac_order=1,
+                            ac_corner_hz=0.3)
+    w, w_ac = walk.measure(t, zero, 3).acc, walk_ac.measure(t, zero, 3).acc
+    sos = signal.zpk2sos(*signal.ss2zpk(*signal.cont2discrete(
+        signal.zpk2ss(*signal.butter(1, 2 * np.pi * 0.3, "highpass", analog=True,
+                                     output="zpk")), 1e-3, method="foh")[:4]))
+    np.testing.assert_allclose(w_ac, signal.sosfilt(sos, w, axis=0), atol=1e-15)
+    assert np.abs(w).max() > 0.05  # the walk is there (std 0.05·√20 = 0.22 m/s² at 20 s)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"ac_order": 1}, "needs ac_corner_hz"),
+    ({"ac_corner_hz": 0.3}, "needs ac_order"),
+    ({"ac_order": 5, "ac_corner_hz": 0.3}, "ac_order must be"),
+    ({"ac_order": 1, "ac_corner_hz": 300.0}, "ac_corner_hz must be below 250"),
+    ({"ac_order": 1, "ac_corner_hz": -1.0}, "ac_corner_hz"),
+])
+def test_ac_coupling_bad_input_is_one_line(kw, match):
+    with pytest.raises(InputError, match=match):
+        Accelerometer(**kw)
+
+
+def test_sensor_toml_reads_the_ac_coupling(tmp_path):
+    from studies.userfiles import load_sensor
+
+    path = tmp_path / "iepe.toml"
+    path.write_text('rate_hz = 1000\nnoise_rms = 0.05\n[antialias]\ntype = "butterworth"\n'
+                    'order = 4\ncutoff_hz = 250\n[ac_coupling]\norder = 1\ncorner_hz = 0.3\n')
+    s = load_sensor(path)
+    assert (s.ac_order, s.ac_corner_hz) == (1, 0.3)
+    path.write_text(path.read_text().replace("order = 1\n", "order = 0\n"))
+    with pytest.raises(InputError, match=r"\[ac_coupling\]: order must be an integer >= 1"):
+        load_sensor(path)
+
+
+# ------------------------------------------------------------------ model side
+@pytest.mark.parametrize("sensor", [IEPE, Accelerometer(aa_order=0, ac_order=2,
+                                                        ac_corner_hz=0.4)])
+def test_front_end_equals_the_product_of_the_analogue_filters(sensor):
+    a, b, c, d = front_end_ss(sensor)
+    w = 2 * np.pi * np.array([0.05, 0.3, 2.0, 20.0, 200.0])
+    num, den = signal.ss2tf(a, b, c, d)
+    _, h = signal.freqs(num[0], den, worN=w)
+    want = np.ones_like(w, dtype=complex)
+    if sensor.aa_order:
+        want *= signal.freqs(*signal.butter(sensor.aa_order, 2 * np.pi * sensor.cutoff_hz,
+                                            analog=True), worN=w)[1]
+    want *= signal.freqs(*signal.butter(sensor.ac_order, 2 * np.pi * sensor.ac_corner_hz,
+                                        "highpass", analog=True), worN=w)[1]
+    np.testing.assert_allclose(h, want, rtol=1e-9, atol=1e-12)
+
+
+def test_sensor_chain_with_coupling_only_keeps_the_feedthrough():
+    model = Pantograph.preset("seed")
+    a, b, c, d = model.matrices()
+    a2, b2, c2, d2 = sensor_chain(a, b, c, d, Accelerometer(aa_order=0, ac_order=1,
+                                                            ac_corner_hz=0.3))
+    np.testing.assert_array_equal(d2, d)
+    # at high frequency the coupled chain is the pantograph itself
+    s = 2j * np.pi * 200.0
+    h = c2 @ np.linalg.solve(s * np.eye(a2.shape[0]) - a2, b2) + d2
+    h0 = c @ np.linalg.solve(s * np.eye(a.shape[0]) - a, b) + d
+    np.testing.assert_allclose(h, h0 * s / (s + 2 * np.pi * 0.3), rtol=1e-9)
+
+
+def test_offset_walk_sets_the_tracking_bandwidth():
+    # scalar random walk in white noise: steady-state Kalman pole at exp(-ω dt)
+    # with ω = sqrt(q / (var dt)) for ω dt << 1
+    var, dt, corner = 2.5e-3, 1e-3, 0.03
+    q = offset_walk(corner, [var], dt)[0] ** 2 * dt
+    p = (q + np.sqrt(q * q + 4 * q * var)) / 2  # scalar DARE (prior covariance)
+    pole = 1 - p / (p + var)
+    np.testing.assert_allclose(-np.log(pole) / dt, 2 * np.pi * corner, rtol=1e-3)
+
+
+def test_a_force_parabola_gives_constant_accelerations_along_the_static_compliances():
+    # The identifiability statement of estimators._kalman_model: p = t²/2 has the
+    # polynomial response x = α + β t + γ t²/2 with γ = -A⁻¹B (the static
+    # deflection per unit force), β = A⁻¹γ, α = A⁻¹β; the accelerations are the
+    # constant C α + ... and equal the static compliances of the two masses.
+    for name in ("seed", "benchmark-3mass", "en50318-2mass"):
+        model = Pantograph.preset(name)
+        a, b, c, d = model.matrices()
+        gamma = -np.linalg.solve(a, b)
+        beta = np.linalg.solve(a, gamma)
+        alpha = np.linalg.solve(a, beta)
+        n = model.n
+        np.testing.assert_allclose((c @ gamma + d).ravel(), 0, atol=1e-12)  # t² term
+        np.testing.assert_allclose((c @ beta).ravel(), 0, atol=1e-12)  # t term
+        np.testing.assert_allclose((c @ alpha).ravel(), gamma[[n - 2, n - 1], 0],
+                                   rtol=1e-9)
+
+
+def _offset_model(dummy, sensor=None):
+    model = Pantograph.preset("seed")
+    return random_walk_model(model, 1e-3, force_rw_std=50.0, acc_noise_std=None,
+                             dummy_std=dummy, sensor=sensor, prior=True, bias_corner=0.03)
+
+
+def test_offsets_are_observable_and_the_force_mean_is_not_without_the_dummy():
+    aug = _offset_model(None, Accelerometer())
+    assert aug.n_bias == 2 and aug.h[:, aug.bias_slice].tolist() == [[1, 0], [0, 1]]
+    # PBH at z = 1 (triple: the force's random walk and the two offsets): exactly
+    # one singular value of [I - F; H] vanishes (relative to the largest)
+    sv = np.linalg.svd(np.vstack([np.eye(aug.f.shape[0]) - aug.f, aug.h]), compute_uv=False)
+    assert sv[-1] < 1e-12 * sv[0] and sv[-2] > 1e-9 * sv[0], sv[-3:] / sv[0]
+    assert min(m for lam, m in pbh_measures(aug.f, aug.h) if abs(lam - 1) < 1e-9) < 1e-10
+    # the one unobservable direction at z = 1 has no offset component
+    lam, vec = np.linalg.eig(aug.f)
+    null = [v for k, v in zip(lam, vec.T, strict=True) if abs(k - 1) < 1e-9
+            and np.linalg.norm(aug.h @ v) < 1e-9 * np.linalg.norm(v)]
+    assert len(null) == 1
+    v = np.real_if_close(null[0])
+    assert np.abs(v[aug.bias_slice]).max() < 1e-9 * np.abs(v).max()
+    assert abs(v[aug.force_index]) > 0.1 * np.abs(v).max()
+    SteadyStateKalman.design(*(getattr(_offset_model(1.25, Accelerometer()), k)
+                               for k in "fhqr"))
+
+
+def test_offset_states_fast_path_equals_filterpy():
+    # tolerance 5e-7 N, not the 1e-8 N of the models without offsets: filterpy's
+    # loop runs in SI units, where the offsets' 1 (m/s²)² prior sits beside
+    # deflection variances of 1e-12 m²; measured 1.3e-8 to 1.6e-7 N with a sensor
+    model = Pantograph.preset("seed")
+    tr = synthetic_training(model, 1e-3, seed=5, duration=1.5, sensor=Accelerometer())
+    acc = tr.acc + np.array([0.2, -0.3])
+    for name in ("akf", "akf-rts"):
+        est = estimators.get(name)(bias_corner=0.03).fit(model, 1e-3, sensor=Accelerometer())
+        ref = estimators.get(name)(bias_corner=0.03, method="filterpy").fit(
+            model, 1e-3, sensor=Accelerometer())
+        np.testing.assert_allclose(est.estimate(acc, 120.0).force,
+                                   ref.estimate(acc, 120.0).force, atol=5e-7)
+
+
+@pytest.mark.parametrize("name", ["akf", "akf-rts", "uio", "jis"])
+def test_offset_handling_makes_an_offset_nearly_invisible(name):
+    # a constant offset of (0.5, -0.5) m/s² moves the estimate by less than 1 %
+    # of the force std once the estimator estimates offsets; without, by 10-100 %
+    model = Pantograph.preset("seed")
+    tr = synthetic_training(model, 1e-3, seed=5, duration=6.0, sensor=Accelerometer())
+    acc, off = tr.acc, tr.acc + np.array([0.5, -0.5])
+    sd = np.std(tr.force)
+    moved = {}
+    for corner in (None, 0.03):
+        est = estimators.get(name)(bias_corner=corner).fit(model, 1e-3,
+                                                          sensor=Accelerometer())
+        d = est.estimate(off, 120.0).force - est.estimate(acc, 120.0).force
+        moved[corner] = np.std(d[2000:]) / sd
+    assert moved[0.03] < 0.01 and moved[None] > 0.1, moved
+
+
+def test_ac_coupled_sensor_gets_no_offset_states():
+    aug = _offset_model(1.25, IEPE)
+    assert aug.n_bias == 0
+    assert aug.n_filter == 2 * (IEPE.aa_order + IEPE.ac_order)
