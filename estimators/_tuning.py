@@ -10,8 +10,21 @@ parameter:
   tuning sees, refused when shorter than :data:`MIN_TUNING_S`;
 * :func:`maximise`: a deterministic, bounded maximisation of a
   log-likelihood over log-hyperparameters (a small grid around a warm start,
-  then L-BFGS-B with a capped number of evaluations), which warns once,
-  naming the bound, when the maximum lies on one.
+  then a bounded Brent search for one hyperparameter or L-BFGS-B on the
+  grid-scaled objective for several, with a capped number of evaluations),
+  which warns once, naming the bound, when the maximum lies on one.
+
+Why not plain L-BFGS-B from the grid's best point: on a bounded problem its
+first trial step is the raw negative gradient. For ``akf`` on a 1.5 s
+segment the log-likelihood is ~3e3 with a slope of ~240 per unit of
+log(force_rw_std), so the first trial lands on the upper bound (1e4
+N/sqrt(s)), where the Riccati design is refused; the line search then gives
+up and the warm start (plus its finite-difference step) came back for every
+record. Whether the design at the bound is refused depends on the last bits
+of the doubling iteration, which is why the result differed between machines.
+One hyperparameter now gets a derivative-free Brent search inside the
+bracket the grid found; several get L-BFGS-B on the objective divided by the
+grid's slope (:func:`_scale`), so its first step is about one grid step.
 
 The likelihoods themselves are the estimators' (innovation likelihood of the
 accelerations, :func:`estimators._kalman_filter.log_likelihood`): they need
@@ -147,9 +160,11 @@ def maximise(loglik: Callable[[dict], float], start: dict, bounds: dict, *,
     """Maximise ``loglik`` over the logs of the hyperparameters, bounded and deterministic.
 
     The grid multiplies each hyperparameter of ``start`` in turn by the
-    factors of ``grid`` (the others at their start value); L-BFGS-B then
-    starts from the best grid point (finite-difference gradients in log
-    space, at most ``max_evaluations`` evaluations in all).
+    factors of ``grid`` (the others at their start value). From the best grid
+    point, one hyperparameter is refined by a bounded Brent search between
+    its grid neighbours (module docstring); several by L-BFGS-B on the
+    grid-scaled objective (finite-difference gradients in log space). At
+    most ``max_evaluations`` evaluations in all.
 
     Parameters
     ----------
@@ -165,7 +180,7 @@ def maximise(loglik: Callable[[dict], float], start: dict, bounds: dict, *,
     max_evaluations : int
         Cap on likelihood evaluations.
     ftol : float
-        L-BFGS-B relative tolerance on the objective.
+        L-BFGS-B relative tolerance on the objective (several hyperparameters).
     units : dict, optional
         Unit of each hyperparameter, for the warning.
     who : str
@@ -214,9 +229,15 @@ def maximise(loglik: Callable[[dict], float], start: dict, bounds: dict, *,
                 points.append(p)
     try:
         values = [nll(p) for p in points]
-        optimize.minimize(nll, points[int(np.argmin(values))], method="L-BFGS-B",
-                          bounds=list(zip(lo, hi, strict=True)),
-                          options={"ftol": ftol, "gtol": 1e-6, "eps": 1e-4, "maxiter": 100})
+        best = points[int(np.argmin(values))]
+        if len(names) == 1:
+            _brent(nll, np.array([p[0] for p in points]), best[0], lo[0], hi[0])
+        else:
+            scale = _scale(values, points)
+            optimize.minimize(lambda th: nll(th) / scale, best, method="L-BFGS-B",
+                              bounds=list(zip(lo, hi, strict=True)),
+                              options={"ftol": ftol, "gtol": 1e-6 / scale, "eps": 1e-4,
+                                       "maxiter": 100})
     except _Budget:  # the cap is exact: the best point seen so far is the result
         pass
     theta, fun = seen["theta"], seen["fun"]
@@ -235,6 +256,41 @@ def maximise(loglik: Callable[[dict], float], start: dict, bounds: dict, *,
                       f"using it", RuntimeWarning, stacklevel=3)
     return Fit(values={k: float(v) for k, v in zip(names, np.exp(theta), strict=True)},
                log_likelihood=-float(fun), n_evaluations=seen["n"], on_bound=tuple(on_bound))
+
+
+def _brent(nll, tried: np.ndarray, best: float, lo: float, hi: float) -> None:
+    """Bounded Brent search (no derivatives) between the grid neighbours of ``best``.
+
+    The bracket is the nearest tried point on each side of the best one, or
+    the bound where the best is the outermost: the grid has already shown
+    that the maximum lies there (for a unimodal likelihood).
+    """
+    below, above = tried[tried < best], tried[tried > best]
+    a = below.max() if below.size else lo
+    b = above.min() if above.size else hi
+    for edge, side in ((lo, below), (hi, above)):  # Brent never evaluates its ends:
+        if not side.size and abs(edge - best) > 1e-12:  # a maximum on a bound is tried
+            nll(np.array([edge]))
+    if b - a <= 1e-12:
+        return
+    optimize.minimize_scalar(lambda x: nll(np.array([x])), bounds=(a, b), method="bounded",
+                             options={"xatol": 1e-4, "maxiter": 200})
+
+
+def _scale(values, points) -> float:
+    """Objective units per unit log-hyperparameter, from the grid (>= 1).
+
+    L-BFGS-B's first step on a bounded problem is the raw negative gradient
+    (step length 1): a log-likelihood of thousands with a slope of hundreds
+    per unit of log-hyperparameter jumps straight to a bound. Dividing by the
+    grid's spread of values over its spread of points makes that first step
+    about one grid step.
+    """
+    finite = [v for v in values if v < 1e300]
+    if len(finite) < 2:
+        return 1.0
+    width = max(float(np.ptp(np.asarray(points), axis=0).max()), 1e-12)
+    return max(1.0, (max(finite) - min(finite)) / width)
 
 
 class _Budget(Exception):
