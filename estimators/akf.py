@@ -198,6 +198,8 @@ Known failure modes
 
 from __future__ import annotations
 
+from numbers import Real
+
 import numpy as np
 
 from plant import Pantograph
@@ -205,6 +207,7 @@ from plant import validate as check
 from plant.sensors import Accelerometer
 
 from . import _kalman, _tuning
+from ._constraints import POSITIVE, Interval, Options
 from ._kalman_model import AugmentedModel, augmented_model, channel_variance
 from ._sensor import DEFAULT_NOISE_RMS
 from .base import Estimate, ForceEstimator, NotFittedError, TrainingData, check_accelerations
@@ -406,6 +409,14 @@ class AugmentedKalmanFilter(ForceEstimator):
 
     _smoother = False
     _name = "akf"
+
+    _parameter_constraints = {
+        "force_rw_std": [POSITIVE], "acc_noise_std": [None, POSITIVE],
+        "dummy_std": [None, POSITIVE], "method": [Options(METHODS)],
+        "tuning": [Options(_tuning.MODES), dict],
+        "tuning_segment_s": [None, Interval(Real, _tuning.MIN_TUNING_S, None, closed="left")],
+        "bias_corner": [None, POSITIVE],
+    }
 
     def __init__(self, force_rw_std: float = 50.0, acc_noise_std: float | None = None,
                  dummy_std: float | None = None, method: str = "fast", tuning="training",

@@ -43,6 +43,9 @@ from plant import Pantograph
 from plant import validate as check
 from plant.sensors import Accelerometer
 
+from . import _constraints
+from ._constraints import Interval, Options  # noqa: F401  (declarations of subclasses)
+
 #: Capability tags and their meaning; every estimator class overrides some.
 TAG_DEFAULTS: dict[str, object] = {
     "online": True,  # causal: the estimate at k uses samples <= k only
@@ -126,7 +129,28 @@ class ForceEstimator:
 
     tags: dict[str, object] = {}
 
+    #: Parameter name -> list of admissible forms (:mod:`estimators._constraints`);
+    #: checked by :meth:`set_params`, :meth:`fit` and :meth:`validate_params`.
+    #: Every subclass declares all its constructor parameters (a conformance check).
+    _parameter_constraints: dict[str, list] | None = None
+
     # ---------------------------------------------------------- parameters
+    @classmethod
+    def validate_params(cls, params: dict) -> None:
+        """Check parameter values against the declared constraints, without building.
+
+        Parameters
+        ----------
+        params : dict
+            Parameter name -> value (any subset of :meth:`get_params`).
+
+        Raises
+        ------
+        ValueError
+            One line naming the first invalid parameter.
+        """
+        _constraints.validate_params(cls, params)
+
     @classmethod
     def _param_names(cls) -> list[str]:
         sig = inspect.signature(cls.__init__)
@@ -144,16 +168,19 @@ class ForceEstimator:
         ----------
         **params
             New values of constructor parameters (see :meth:`get_params`);
-            an unknown name raises ValueError.
+            an unknown name, or a value outside the declared constraints,
+            raises ValueError and changes nothing.
 
         Returns
         -------
         self
         """
         valid = set(self._param_names())
-        for key, value in params.items():
+        for key in params:
             if key not in valid:
                 raise ValueError(f"{type(self).__name__} has no parameter {key!r}")
+        self.validate_params(params)  # all or nothing: no half-updated estimator
+        for key, value in params.items():
             setattr(self, key, value)
         return self
 
@@ -213,6 +240,7 @@ class ForceEstimator:
         """
         if not isinstance(model, Pantograph):
             raise TypeError(f"model must be a plant.Pantograph, got {type(model).__name__}")
+        self.validate_params(self.get_params())
         dt = check.positive("dt", dt)
         _check_sensor(sensor, dt)
         if training is not None:

@@ -188,6 +188,8 @@ Known failure modes
 
 from __future__ import annotations
 
+from numbers import Real
+
 import numpy as np
 from scipy import optimize
 
@@ -196,6 +198,7 @@ from plant import validate as check
 from plant.sensors import Accelerometer
 
 from . import _kalman, _tuning
+from ._constraints import POSITIVE, SEED, Interval, Options
 from ._kalman_model import BIAS_CORNER, AugmentedModel, augmented_model
 from .akf import DUMMY_FORCE, METHODS
 from .base import Estimate, ForceEstimator, NotFittedError, TrainingData, check_accelerations
@@ -377,6 +380,15 @@ class GaussianProcessLatentForce(ForceEstimator):
         "stochastic": False,
         "uses_sensor": True,
         "reference": "Nayek, Chakraborty & Narasimhan 2019 (MSSP 128)",
+    }
+
+    _parameter_constraints = {
+        "nu": [Options((1.5, 2.5))], "length_scale": [None, POSITIVE],
+        "force_std": [None, POSITIVE], "acc_noise_std": [None, POSITIVE],
+        "training_seed": [SEED], "method": [Options(METHODS)],
+        "tuning": [Options(_tuning.MODES), dict],
+        "tuning_segment_s": [None, Interval(Real, _tuning.MIN_TUNING_S, None, closed="left")],
+        "bias_corner": [None, POSITIVE], "dummy_force": [None, POSITIVE],
     }
 
     def __init__(self, nu: float = 2.5, length_scale: float | None = None,

@@ -124,6 +124,8 @@ stiff head.
 
 from __future__ import annotations
 
+from numbers import Integral
+
 import numpy as np
 from scipy import signal
 
@@ -131,6 +133,7 @@ from plant import Pantograph
 from plant import validate as check
 from plant.sensors import Accelerometer
 
+from ._constraints import POSITIVE, Interval
 from .base import Estimate, ForceEstimator, TrainingData
 
 
@@ -168,6 +171,11 @@ class InertialCorrection(ForceEstimator):
         "stochastic": False,
         "uses_sensor": False,  # measured: the lag compensation makes it worse (see docstring)
         "reference": "EN 50317:2012 inertial correction (head mass + suspension force)",
+    }
+
+    _parameter_constraints = {
+        "highpass_hz": [POSITIVE], "highpass_order": [Interval(Integral, 2, 8)],
+        "suspension": ["boolean"],
     }
 
     def __init__(self, highpass_hz=0.5, highpass_order=3, suspension=True):

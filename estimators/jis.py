@@ -140,6 +140,7 @@ from plant import Pantograph
 from plant import validate as check
 from plant.sensors import Accelerometer
 
+from ._constraints import NON_NEGATIVE, POSITIVE
 from ._decoupling import (
     BUTTERWORTH_DAMPING,
     decoupled_system,
@@ -302,6 +303,12 @@ class JointInputStateEstimator(ForceEstimator):
         "stochastic": False,
         "uses_sensor": True,
         "reference": "Gillijns & De Moor 2007, Automatica 43(5) 934-937",
+    }
+
+    _parameter_constraints = {
+        "corner": [POSITIVE], "leak_damping": [POSITIVE], "acc_noise_std": [None, POSITIVE],
+        "process_noise": [NON_NEGATIVE], "unknown_start": ["boolean"],
+        "bias_corner": [None, POSITIVE],
     }
 
     def __init__(self, corner=0.05, leak_damping=BUTTERWORTH_DAMPING, acc_noise_std=None,

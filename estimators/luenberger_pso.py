@@ -191,6 +191,8 @@ Assumptions and known failure modes
 
 from __future__ import annotations
 
+from numbers import Integral
+
 import numpy as np
 
 from plant import Pantograph
@@ -198,6 +200,7 @@ from plant import validate as check
 from plant.sensors import Accelerometer
 
 from . import _pso
+from ._constraints import NON_NEGATIVE, SEED, Interval
 from ._lag import compensate, lead_alpha
 from ._lti import MAX_COND, LinearFilter, check_poles, foh_weights, force_readout, place_observer
 from .base import Estimate, ForceEstimator, TrainingData
@@ -469,6 +472,13 @@ class LuenbergerPSO(ForceEstimator):
     }
 
     _SEED_TAG = 0x4C50
+
+    _parameter_constraints = {
+        "poles": [None, "array-like"], "n_real": [Interval(Integral, 0, None)],
+        "n_particles": [Interval(Integral, 2, None)], "n_iter": [Interval(Integral, 1, None)],
+        "freq_range": ["array-like"], "damping_range": ["array-like"],
+        "run_in": [NON_NEGATIVE], "random_state": [None, SEED],
+    }
 
     def __init__(self, poles=None, n_real=2, n_particles=30, n_iter=40,
                  freq_range=(0.05, 200.0), damping_range=(0.05, 1.0), run_in=2.0,

@@ -155,12 +155,15 @@ Assumptions and known failure modes
 
 from __future__ import annotations
 
+from numbers import Real
+
 import numpy as np
 
 from plant import Pantograph
 from plant import validate as check
 from plant.sensors import Accelerometer
 
+from ._constraints import NON_NEGATIVE, POSITIVE, Interval
 from ._decoupling import (
     BUTTERWORTH_DAMPING,
     decoupled_system,
@@ -228,6 +231,12 @@ class UnknownInputObserver(ForceEstimator):
         "stochastic": False,
         "uses_sensor": True,
         "reference": "Darouach, Zasadzinski & Xu 1994 (IEEE TAC 39(3)); feedthrough decoupling",
+    }
+
+    _parameter_constraints = {
+        "corner": [NON_NEGATIVE], "leak_damping": [POSITIVE], "poles": [None, "array-like"],
+        "min_damping": [Interval(Real, 0.0, 1.0, closed="neither")],
+        "unknown_start": ["boolean"], "bias_corner": [None, POSITIVE],
     }
 
     def __init__(self, corner=0.05, leak_damping=BUTTERWORTH_DAMPING, poles=None,

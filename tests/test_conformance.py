@@ -277,6 +277,14 @@ class VarKeywords(InertialCorrection):
         super().__init__(**kwargs)
 
 
+class UndeclaredParam(InertialCorrection):
+    """A parameter without a constraint declaration."""
+
+    def __init__(self, highpass_hz=0.5, highpass_order=3, suspension=True, gain=1.0):
+        super().__init__(highpass_hz, highpass_order, suspension)
+        self.gain = gain
+
+
 class DropsParam(InertialCorrection):
     """get_params() forgets a parameter."""
 
@@ -553,7 +561,8 @@ class TwinBeforeFit(InertialCorrection):
 BROKEN: dict[type, set[str]] = {
     TrivialPrior: {"nominal_accuracy", "ood_accuracy"},
     NoDefault: {"default_constructible"},
-    VarKeywords: {"default_constructible"},
+    VarKeywords: {"default_constructible", "parameters_declared"},  # declares hidden ones
+    UndeclaredParam: {"parameters_declared"},
     DropsParam: {"params_round_trip"},
     SetParamsNoSelf: {"params_round_trip"},
     ConvertsParam: {"init_does_no_work"},

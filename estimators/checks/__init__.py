@@ -18,7 +18,8 @@ or, in a plugin's own pytest suite, one test per check::
 
 The checks, by job:
 
-* :mod:`~estimators.checks.contract` — construction, parameters, docstrings,
+* :mod:`~estimators.checks.contract` — construction, parameters and their
+  declared constraints, docstrings,
   tags, ``NotFittedError``, what ``fit`` sets, no training on the scoring
   seed, no input mutation, the sensor contract;
 * :mod:`~estimators.checks.numerics` — output shape and finiteness,
@@ -65,6 +66,7 @@ CHECKS: dict[str, Callable[[Harness], None]] = {
     fn.__name__.removeprefix("check_"): fn
     for fn in (
         contract.check_default_constructible, contract.check_params_round_trip,
+        contract.check_parameters_declared,
         contract.check_init_does_no_work, contract.check_documented,
         contract.check_tags_complete, contract.check_not_fitted_error,
         contract.check_fit_returns_self, contract.check_no_training_on_scoring_seed,

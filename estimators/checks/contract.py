@@ -85,6 +85,25 @@ def check_init_does_no_work(h: Harness) -> None:
     assert not extra, f"__init__ sets attributes that are not parameters: {extra}"
 
 
+def check_parameters_declared(h: Harness) -> None:
+    """Every constructor parameter has a constraint declaration, and every default meets it.
+
+    The declarations (``_parameter_constraints``, :mod:`estimators._constraints`)
+    are what a study configuration is checked against before anything runs.
+    """
+    from .._constraints import check_declaration
+
+    problems = check_declaration(h.cls)
+    assert not problems, f"{h.cls.__name__}: {'; '.join(problems)}"
+    import inspect
+
+    given = {k: v for k, v in defaults(h.cls).items() if v is not inspect.Parameter.empty}
+    try:
+        h.cls.validate_params(given)
+    except ValueError as exc:
+        raise AssertionError(f"a default violates its own constraint: {exc}") from None
+
+
 def check_documented(h: Harness) -> None:
     """The class and its module have docstrings (method, reference, failure modes)."""
     cls = h.cls

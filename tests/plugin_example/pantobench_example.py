@@ -29,10 +29,12 @@ estimate is poor; a training spectrum unlike the scored one biases ``w``.
 
 from __future__ import annotations
 
+from numbers import Integral, Real
+
 import numpy as np
 
 from estimators import ForceEstimator
-from estimators.base import Estimate
+from estimators.base import Estimate, Interval
 from estimators.training import synthetic_training
 
 
@@ -60,6 +62,9 @@ class LeastSquaresInertia(ForceEstimator):
         "uses_sensor": True,  # it tunes on a record measured through the sensor
         "reference": "EN 50317 inertial correction, least-squares weights (plugin example)",
     }
+
+    _parameter_constraints = {"ridge": [Interval(Real, 0.0, None, closed="left")],
+                              "training_seed": [Interval(Integral, 0, None)]}
 
     def __init__(self, ridge=0.0, training_seed=1):
         self.ridge = ridge
