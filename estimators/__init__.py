@@ -6,11 +6,11 @@ estimators does not load the suite.
 """
 
 from .base import Estimate, ForceEstimator, NotFittedError, TrainingData
-from .registry import get, names, register, source
+from .registry import PluginError, available, get, names, register, source
 
 __all__ = [
-    "Estimate", "ForceEstimator", "NotFittedError", "TrainingData",
-    "check_estimator", "get", "names", "register", "source",
+    "Estimate", "ForceEstimator", "NotFittedError", "PluginError", "TrainingData",
+    "available", "check_estimator", "get", "names", "register", "source",
 ]
 
 

@@ -3,14 +3,22 @@
 Built-in estimators are listed here by import path (imported lazily);
 third-party packages register theirs through the entry-point group
 ``pantobench.estimators`` (``name = "package.module:Class"``).
+
+Plugins fail alone: :func:`get` turns a plugin that cannot be imported, is
+not a :class:`~estimators.base.ForceEstimator` subclass or cannot be built
+with its defaults into one :class:`PluginError` line (bad input, exit 2 at
+the CLI) naming the plugin; :func:`available` leaves such plugins out and
+warns once per plugin and process, so a study of "every estimator" still
+runs the others.
 """
 
 from __future__ import annotations
 
 import importlib
+import warnings
 from importlib.metadata import entry_points
 
-from plant.validate import choice
+from plant.validate import InputError, choice
 
 from .base import ForceEstimator
 
@@ -27,6 +35,17 @@ _BUILTIN: dict[str, str] = {
 }
 
 _RUNTIME: dict[str, type] = {}
+
+#: Broken plugins already warned about in this process.
+_WARNED: set[str] = set()
+
+
+class PluginError(InputError, TypeError):
+    """An installed plugin cannot be imported, is not an estimator, or cannot be built.
+
+    An :class:`~plant.validate.InputError` (one line, exit 2 at the CLI) and
+    a ``TypeError`` (what resolving a non-estimator always raised).
+    """
 
 
 def _plugins() -> dict[str, object]:
@@ -47,13 +66,63 @@ def get(name: str) -> type[ForceEstimator]:
     if name in _BUILTIN:
         module, attr = _BUILTIN[name].split(":")
         cls = getattr(importlib.import_module(module), attr)
-    elif name in _plugins():
-        cls = _plugins()[name].load()
+    elif name in (plugins := _plugins()):
+        return _load_plugin(name, plugins[name])
     else:
         cls = _RUNTIME[name]
     if not (isinstance(cls, type) and issubclass(cls, ForceEstimator)):
         raise TypeError(f"estimator {name!r} resolves to {cls!r}, not a ForceEstimator subclass")
     return cls
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).splitlines()[0] if str(exc) else ""
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _load_plugin(name: str, ep) -> type[ForceEstimator]:
+    """The plugin's class, imported, type-checked and built once with its defaults."""
+    where = f"estimator plugin {name!r} ({ep.value})"
+    try:
+        cls = ep.load()
+    except Exception as exc:  # any import-time failure of third-party code
+        raise PluginError(f"{where} cannot be imported: {_first_line(exc)}") from None
+    if not (isinstance(cls, type) and issubclass(cls, ForceEstimator)):
+        raise PluginError(f"estimator {name!r} resolves to {cls!r}, not a ForceEstimator "
+                          "subclass")
+    try:
+        cls()
+    except Exception as exc:  # __init__ only stores parameters: any failure is the plugin's
+        raise PluginError(f"{where} cannot be built with its defaults: "
+                          f"{_first_line(exc)}") from None
+    return cls
+
+
+def available() -> list[str]:
+    """:func:`names` without the plugins that cannot be loaded (each warned once).
+
+    What "every estimator" means for a study or ``estimate --estimators all``:
+    a broken third-party plugin is reported in one line and left out, not
+    allowed to stop the built-ins.
+
+    Returns
+    -------
+    list of str
+        Names :func:`get` resolves.
+    """
+    plugins = _plugins()
+    out = []
+    for name in names():
+        if name in plugins and name not in _BUILTIN:
+            try:
+                _load_plugin(name, plugins[name])
+            except PluginError as exc:
+                if name not in _WARNED:
+                    _WARNED.add(name)
+                    warnings.warn(f"{exc}; left out", RuntimeWarning, stacklevel=2)
+                continue
+        out.append(name)
+    return out
 
 
 def source(name: str) -> str:
