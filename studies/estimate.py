@@ -7,15 +7,38 @@ prior on the mean force; fits every requested estimator once on the nominal
 pantograph; runs it over the record in overlapping chunks
 (:func:`estimate_chunked`); and writes to one folder, atomically:
 
-* ``force.csv``: ``t_s`` and per estimator ``P_<name>_N`` (and
-  ``var_<name>_N2`` where the estimator gives a posterior variance);
+* ``force.csv``: ``t_s``, ``filled`` (1 where the sample was interpolated)
+  and per estimator ``P_<name>_N`` (and ``var_<name>_N2`` where the
+  estimator gives a posterior variance);
 * ``statistics.csv``: the EN 50317 statistics of each estimate after the
   20 Hz low-pass (:func:`estimators.scoring.statistics`) over the whole
   record or ``--start``/``--stop``, with the prior used;
 * ``index.html``: a self-contained report (:func:`studies.estimate_report.render_report`).
 
+and the marker file :data:`MARKER`, so a later run may replace what this
+command wrote but never a folder of anything else (``--force`` overrides).
+
 Every input is validated before the output folder is created, so bad input
 (one-line :class:`plant.validate.InputError`) leaves nothing behind.
+
+Channel means. The accelerations must be relative to static equilibrium;
+a logger records gravity (9.81 m/s² on a vertical axis) and offsets too. The
+mean of a true acceleration over a record of T seconds is its change of
+velocity over T, at most ``2 V / T`` for vertical speeds below
+:data:`MEAN_V_MAX` = V. A channel mean above that bound cannot be motion, so
+by default (``--mean auto``) it is removed and the removed values reported;
+a mean within it is kept (also reported), because it is real: removing the
+0.007 m/s² mean of an 8 s synthetic record moves ``akf``'s mean error from
+-0.6 N to -5.4 N. ``--mean remove`` always removes, ``--mean refuse``
+refuses a channel mean above the bound. The force's mean comes from the
+prior, as for every estimate.
+
+Filled samples. A run of interpolated samples longer than
+:data:`FILL_WARN_S` (half a period of the 20 Hz top of the EN 50317 band,
+which interpolation cannot restore) gets a warning with its measured effect:
+each estimator is run a second time with that run held at its last sample
+instead of interpolated, and the largest difference of the two estimates
+over the :data:`FILL_EFFECT_S` seconds after the run is reported.
 
 Chunking. Estimators keep no state between ``estimate`` calls and converge
 from an unknown start, so a long record is cut into chunks of ``chunk_s``
@@ -67,8 +90,17 @@ EN50367_AC = (0.00097, 70.0)
 RATE_RTOL = 1e-3
 #: Shortest record accepted (s): estimators need about 2 s to converge.
 MIN_DURATION_S = 1.0
-#: A channel whose mean exceeds this (m/s²) probably still contains gravity.
-OFFSET_WARN_M_S2 = 1.0
+#: What to do with each channel's mean (module docstring).
+MEAN_CHOICES = ("auto", "remove", "refuse")
+#: Largest vertical speed of the pantograph's top masses (m/s) a record's mean
+#: may come from: their uplift speeds in EN 50318 runs are a few tenths of m/s.
+MEAN_V_MAX = 0.5
+#: File that marks an output folder as written by this command.
+MARKER = ".pantobench-estimate"
+#: A fill longer than this (s) gets a warning with its measured effect.
+FILL_WARN_S = 0.025
+#: Seconds after a fill over which its effect is measured (and warm-up before it).
+FILL_EFFECT_S = 2.0
 
 
 # ------------------------------------------------------------------ inputs
@@ -173,13 +205,14 @@ def estimator_names(spec: str) -> list[str]:
     import estimators
     from plant.validate import choice
 
-    if spec.strip() == "all":
-        return estimators.names()
+    if spec.strip() == "all":  # a broken plugin is warned about and left out
+        return estimators.available()
     names = [s.strip() for s in spec.split(",") if s.strip()]
     if not names:
         raise InputError("--estimators is empty; give names or 'all'")
     for name in names:
         choice("estimator", name, estimators.names())
+        estimators.get(name)  # a broken plugin named explicitly: one line, before any output
     return list(dict.fromkeys(names))
 
 
@@ -210,10 +243,14 @@ def _window(recording, start, stop) -> tuple[np.ndarray, tuple]:
     return mask, (float(t[mask][0]), float(t[mask][-1]))
 
 
-def _out_dir(path) -> Path:
+def _out_dir(path, force: bool = False) -> Path:
     out = Path(path)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {str(out)!r} exists and is not a folder")
+    if (out.is_dir() and not force and not (out / MARKER).exists()
+            and any(out.iterdir())):
+        raise InputError(f"--out {str(out)!r} is not empty and was not written by "
+                         "pantobench estimate; give an empty or new folder, or --force")
     return out
 
 
@@ -232,7 +269,9 @@ def prepare(args) -> Job:
     names = estimator_names(args.estimators)
     rec = userfiles.read_recording(args.acc_file, userfiles.parse_columns(args.columns),
                                    rate_hz=args.rate, g=args.g, fill=args.fill,
-                                   max_fill=args.max_fill)
+                                   max_fill=args.max_fill,
+                                   time_unit=getattr(args, "time_unit", None))
+    rec, mean_note = remove_means(rec, getattr(args, "mean", "auto"))
     if rec.n * rec.dt < MIN_DURATION_S:
         raise InputError(f"{rec.path}: record is {rec.n * rec.dt:g} s long; need at least "
                          f"{MIN_DURATION_S:g} s (estimators converge in about 2 s)")
@@ -243,9 +282,9 @@ def prepare(args) -> Job:
     job = Job(recording=rec, pantograph=pan, pantograph_source=str(args.pantograph),
               sensor=sensor, sensor_source=sensor_source, prior_force=force,
               prior_source=source, names=names, window=window, window_s=window_s,
-              out=_out_dir(args.out), chunk_s=chunk_s, overlap_s=float(args.overlap),
-              offline_overlap_s=float(args.offline_overlap))
-    job.notes.extend(_offset_notes(rec))
+              out=_out_dir(args.out, getattr(args, "force", False)), chunk_s=chunk_s,
+              overlap_s=float(args.overlap), offline_overlap_s=float(args.offline_overlap))
+    job.notes.append(mean_note)
     job.uncertainty = estimate_uncertainty.load_uncertainty(args.pantograph, pan)
     job.draws = estimate_uncertainty.check_draws(
         getattr(args, "draws", estimate_uncertainty.DEFAULT_DRAWS))
@@ -253,12 +292,47 @@ def prepare(args) -> Job:
     return job
 
 
-def _offset_notes(rec) -> list[str]:
+def mean_bound(rec) -> float:
+    """Largest channel mean a true acceleration can have over the record (m/s²)."""
+    return 2.0 * MEAN_V_MAX / (rec.n * rec.dt)
+
+
+def remove_means(rec, policy: str = "auto"):
+    """The recording with gravity and offsets removed per ``policy``, and the note saying so.
+
+    Parameters
+    ----------
+    rec : studies.userfiles.Recording
+        As read.
+    policy : {"auto", "remove", "refuse"}
+        ``"auto"``: remove the channel means if either exceeds
+        :func:`mean_bound`; ``"remove"``: always; ``"refuse"``: InputError
+        if either exceeds it (module docstring).
+
+    Returns
+    -------
+    (Recording, str)
+    """
+    from dataclasses import replace
+
+    if policy not in MEAN_CHOICES:
+        raise InputError(f"--mean must be one of {', '.join(MEAN_CHOICES)}, got {policy!r}")
     means = rec.acc.mean(axis=0)
-    return [f"warning: {role} channel mean is {m:.3g} m/s²: accelerations must be relative "
-            "to static equilibrium (gravity removed)"
-            for role, m in zip(("frame", "head"), means, strict=True)
-            if abs(m) > OFFSET_WARN_M_S2]
+    bound = mean_bound(rec)
+    text = ", ".join(f"{role} {m:.4g} m/s²" for role, m in zip(("frame", "head"), means,
+                                                                 strict=True))
+    big = [role for role, m in zip(("frame", "head"), means, strict=True) if abs(m) > bound]
+    why = (f"more than a true acceleration averages over {rec.n * rec.dt:g} s "
+           f"({bound:.3g} m/s²)")
+    if big and policy == "refuse":
+        raise InputError(f"{rec.path}: channel means {text}: the {' and '.join(big)} channel "
+                         f"mean is {why}: gravity or an offset; remove it, or use --mean auto")
+    if policy == "remove" or big:
+        return (replace(rec, acc=rec.acc - means),
+                f"note: removed each channel's mean ({text}"
+                f"{'; ' + why if big else ''}): gravity and offsets; the force's mean comes "
+                "from the prior")
+    return rec, f"note: channel means kept ({text}: within {bound:.3g} m/s², real motion)"
 
 
 # -------------------------------------------------------------- estimation
@@ -283,6 +357,8 @@ class EstimatorRun:
         The fitted estimator (its tuned design is reused on drawn models).
     fit_cached : bool
         Whether the fit came from the fit cache (:func:`studies.runcache.cached_fit`).
+    fill_effects : list of (int, int, float)
+        :func:`fill_effects`: measured effect of each long fill (N).
     """
 
     name: str
@@ -295,6 +371,7 @@ class EstimatorRun:
     estimate_s: float
     fitted: object = None
     fit_cached: bool = False
+    fill_effects: list = field(default_factory=list)
 
 
 def _bounds(n: int, chunk: int) -> np.ndarray:
@@ -329,7 +406,7 @@ def estimate_chunked(est, acc: np.ndarray, static_force: float, chunk: int, over
     """
     n = acc.shape[0]
     force = np.empty(n)
-    variance = None
+    variance = None  # NaN where a chunk gave none: never uninitialised memory
     edges = _bounds(n, chunk)
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         lo, hi = max(0, a - overlap), min(n, b + lookahead)
@@ -337,7 +414,7 @@ def estimate_chunked(est, acc: np.ndarray, static_force: float, chunk: int, over
         force[a:b] = out.force[a - lo:b - lo]
         if out.variance is not None:
             if variance is None:
-                variance = np.empty(n)
+                variance = np.full(n, np.nan)
             variance[a:b] = out.variance[a - lo:b - lo]
         del out  # the chunk's states: memory stays bounded by one chunk
     return force, variance
@@ -378,9 +455,50 @@ def run_estimator(name: str, job: Job) -> EstimatorRun:
                                        chunk=max(2, int(round(job.chunk_s / job.dt))),
                                        overlap=overlap,
                                        lookahead=0 if tags["online"] else overlap)
+    estimate_s = time.perf_counter() - t0
     return EstimatorRun(name=name, source=estimators.source(name), params=est.get_params(),
                         tags=tags, force=force, variance=variance, fit_s=fit_s,
-                        estimate_s=time.perf_counter() - t0, fitted=est, fit_cached=cached)
+                        estimate_s=estimate_s, fitted=est, fit_cached=cached,
+                        fill_effects=fill_effects(est, job))
+
+
+def fill_effects(est, job: Job) -> list[tuple[int, int, float]]:
+    """Measured effect of each fill longer than :data:`FILL_WARN_S` on one estimate.
+
+    The record around the run (:data:`FILL_EFFECT_S` before and after, plus
+    the estimator's warm-up) is estimated again with the run held at its last
+    good sample instead of interpolated; the effect is the largest difference
+    of the two estimates after the run, where a correct fill would leave none.
+
+    Parameters
+    ----------
+    est : estimators.ForceEstimator
+        Fitted.
+    job : Job
+        The record and its fills.
+
+    Returns
+    -------
+    list of (int, int, float)
+        ``(start, stop, max |ΔP| in N)`` per long run.
+    """
+    rec, out = job.recording, []
+    n_warn = FILL_WARN_S / job.dt
+    span = int(round(FILL_EFFECT_S / job.dt))
+    online = est.all_tags()["online"]
+    warm = int(round((job.overlap_s if online else job.offline_overlap_s) / job.dt))
+    for a, b in rec.fill_runs:
+        if b - a <= n_warn:
+            continue
+        lo, hi = max(0, a - span - warm), min(rec.n, b + span + (0 if online else warm))
+        seg = rec.acc[lo:hi]
+        held = seg.copy()
+        held[a - lo:b - lo] = rec.acc[a - 1]
+        p1 = est.estimate(seg, job.prior_force).force
+        p2 = est.estimate(held, job.prior_force).force
+        after = slice(b - lo, min(hi, b + span) - lo)
+        out.append((a, b, float(np.max(np.abs(p1[after] - p2[after]), initial=0.0))))
+    return out
 
 
 # ------------------------------------------------------------------ outputs
@@ -398,7 +516,8 @@ def force_columns(runs: list[EstimatorRun]) -> list[tuple[str, np.ndarray]]:
     return cols
 
 
-def write_force_csv(fh, t: np.ndarray, runs: list[EstimatorRun]) -> None:
+def write_force_csv(fh, t: np.ndarray, runs: list[EstimatorRun],
+                    filled: np.ndarray | None = None) -> None:
     """Write ``force.csv`` to the text file ``fh``, block by block.
 
     Forces with 17 significant digits (``%.17g``: every float64 reads back
@@ -413,13 +532,16 @@ def write_force_csv(fh, t: np.ndarray, runs: list[EstimatorRun]) -> None:
         Sample times (s).
     runs : list of EstimatorRun
         The estimates, columns in this order.
+    filled : ndarray of bool, shape (n,), optional
+        Interpolated samples: the ``filled`` column (1) (default: none).
     """
     cols = force_columns(runs)
-    fh.write(",".join(["t_s"] + [name for name, _ in cols]) + "\n")
-    fmt = ["%.15g"] + ["%.17g"] * len(cols)
+    mark = np.zeros(t.size) if filled is None else np.asarray(filled, dtype=float)
+    fh.write(",".join(["t_s", "filled"] + [name for name, _ in cols]) + "\n")
+    fmt = ["%.15g", "%d"] + ["%.17g"] * len(cols)
     for a in range(0, t.size, CSV_BLOCK_ROWS):
         b = min(t.size, a + CSV_BLOCK_ROWS)
-        block = np.column_stack([t[a:b]] + [values[a:b] for _, values in cols])
+        block = np.column_stack([t[a:b], mark[a:b]] + [values[a:b] for _, values in cols])
         np.savetxt(fh, block, fmt=fmt, delimiter=",")
 
 
@@ -465,9 +587,12 @@ def write_outputs(job: Job, runs: list[EstimatorRun], versions: dict) -> list[Pa
 
     stats = statistics_table(runs, job)
     html = render_report(job, runs, stats, versions)
+    rec = job.recording
+    atomic_write(job.out / MARKER, lambda fh: fh.write("written by pantobench estimate\n"),
+                 mode="w")
     return [
         atomic_write(job.out / "force.csv",
-                     lambda fh: write_force_csv(fh, job.recording.t, runs), mode="w"),
+                     lambda fh: write_force_csv(fh, rec.t, runs, rec.filled_mask), mode="w"),
         atomic_write(job.out / "statistics.csv", lambda fh: stats.to_csv(fh, index=False),
                      mode="w"),
         atomic_write(job.out / "index.html", lambda fh: fh.write(html), mode="w"),
@@ -522,6 +647,12 @@ def run(args) -> int:
             r = runs[-1]
             print(f"  {name:<16} fit {r.fit_s:7.2f} s{' (cached)' if r.fit_cached else '':9}"
                   f"   estimate {r.estimate_s:7.2f} s")
+            for a, b, effect in r.fill_effects:
+                note = (f"warning: {name}: the fill of samples {a}..{b - 1} "
+                        f"({(b - a) * job.dt:g} s) moves the estimate by up to {effect:.3g} N "
+                        f"in the {FILL_EFFECT_S:g} s after it (against holding the last sample)")
+                job.notes.append(note)
+                print(note, file=sys.stderr)
         paths = write_outputs(job, runs, versions())
         if job.uncertainty is not None:
             print(f"model uncertainty: {job.draws} models drawn from [uncertainty] (seed "
@@ -571,6 +702,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--rate", type=_float, metavar="HZ",
                    help="sample rate; required without a time column")
     p.add_argument("--g", action="store_true", help="accelerations are in g (x 9.80665)")
+    p.add_argument("--time-unit", choices=list(userfiles.TIME_UNITS),
+                   help="unit of the time column (default: ms if its name ends in ms, else s)")
+    p.add_argument("--mean", choices=MEAN_CHOICES, default="auto",
+                   help="auto (default): subtract the channel means when one is larger than "
+                   f"motion allows (2 x {MEAN_V_MAX:g} m/s / record length: gravity, offsets); "
+                   "remove: always; refuse: stop instead")
     p.add_argument("--fill", choices=userfiles.FILL_CHOICES, default="none",
                    help="none: NaNs and time gaps are errors (default); interpolate: fill runs "
                    "of up to --max-fill missing samples linearly, reported")
@@ -593,6 +730,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    metavar="N", help="seed of those draws (default "
                    f"{estimate_uncertainty.DEFAULT_DRAW_SEED})")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
-                   help=f"output folder (default {DEFAULT_OUT}/)")
+                   help=f"output folder (default {DEFAULT_OUT}/); a non-empty folder is "
+                   "refused unless this command wrote it")
+    p.add_argument("--force", action="store_true",
+                   help="write into a non-empty --out that this command did not write")
     p.set_defaults(func=run)
     return p

@@ -51,7 +51,7 @@ DEFAULT_MAX_FILL = 10
 FILL_CHOICES = ("none", "interpolate")
 #: Column names tried, in order and case-insensitively, for each role.
 COLUMN_GUESSES: dict[str, tuple[str, ...]] = {
-    "t": ("t", "time", "time_s", "t_s", "timestamp"),
+    "t": ("t", "time", "time_s", "t_s", "timestamp", "t_ms", "time_ms"),
     "a_frame": ("a_frame", "acc_1", "acc_1_m_s2", "a1", "frame", "acc1", "acc[0]"),
     "a_head": ("a_head", "acc_2", "acc_2_m_s2", "a2", "head", "acc2", "acc[1]"),
 }
@@ -61,6 +61,22 @@ _SENSOR_REQUIRED = ("rate_hz", "antialias", "noise_rms")
 _SENSOR_OPTIONAL = ("quantisation", "name", "ac_coupling")
 _ANTIALIAS_KEYS = ("type", "order", "cutoff_hz")
 _ANTIALIAS_TYPES = ("butterworth", "none")
+#: Units of a time column: ``None`` guesses from the column name (a name
+#: ending in ``ms``, like ``time_ms`` or ``t [ms]``, is milliseconds).
+TIME_UNITS = {"s": 1.0, "ms": 1e-3}
+#: Slowest sample rate a time column in seconds may imply (Hz): no
+#: accelerometer for contact forces up to 20 Hz samples slower, while a
+#: millisecond column read as seconds implies 1 Hz or less.
+MIN_RATE_HZ = 40.0
+
+
+def _show(value) -> str:
+    """A value for a message: numbers as plain text (no numpy reprs), strings quoted."""
+    if isinstance(value, (np.generic,)):
+        value = value.item()
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return repr(value)
 
 
 # ------------------------------------------------------------------ TOML files
@@ -270,7 +286,12 @@ class Recording:
     units : str
         ``"m/s2"`` or ``"g"`` (converted with :data:`G`).
     filled : list of str
-        One line per interpolated run of missing samples.
+        One line per interpolated run of missing samples (and per other
+        repair: ignored empty rows, the time unit).
+    filled_mask : ndarray of bool, shape (n,) or None
+        Samples that were interpolated (``None``: none).
+    fill_runs : tuple of (int, int)
+        ``(start, stop)`` of each interpolated run.
     """
 
     t: np.ndarray
@@ -281,6 +302,8 @@ class Recording:
     guessed: tuple = ()
     units: str = "m/s2"
     filled: list = field(default_factory=list)
+    filled_mask: np.ndarray | None = None
+    fill_runs: tuple = ()
 
     @property
     def dt(self) -> float:
@@ -398,6 +421,17 @@ def _pick_columns(names: list[str], mapping: dict, need_t: bool, where: str):
 
     A time column is always looked for; ``need_t`` makes its absence an error.
     """
+    if len(names) == 1 and any(d in names[0] for d in ";\t|"):
+        sep = next(d for d in ";\t|" if d in names[0])
+        raise InputError(f"{where}: one column {names[0]!r}: the file looks "
+                         f"{'tab' if sep == chr(9) else repr(sep)}-separated; save it "
+                         "comma-separated (the decimal mark a '.')")
+    used = [n for r, n in mapping.items() if r != "t"] + [mapping.get("t")]
+    twice = sorted({n for n in used if n is not None and used.count(n) > 1})
+    if twice:
+        roles = [r for r, n in mapping.items() if n == twice[0]]
+        raise InputError(f"{where}: column {twice[0]!r} is given for {' and '.join(roles)}; "
+                         "each role needs its own column")
     lower = {n.strip().lower(): n for n in names}
     chosen: dict[str, str | None] = {}
     guessed = []
@@ -446,7 +480,7 @@ def _numeric(name: str, values, where: str) -> np.ndarray:
     num = pd.to_numeric(pd.Series(values), errors="coerce").to_numpy(dtype=float)
     bad = np.flatnonzero(np.isnan(num) & pd.notna(pd.Series(values)).to_numpy())
     if bad.size:
-        raise InputError(f"{where}: column {name!r} is not numeric: {values[bad[0]]!r} "
+        raise InputError(f"{where}: column {name!r} is not numeric: {_show(values[bad[0]])} "
                          f"at sample {bad[0]}")
     return num
 
@@ -457,11 +491,17 @@ def _grid(t: np.ndarray, rate_hz: float | None, where: str) -> tuple[np.ndarray,
         raise InputError(f"{where}: needs at least 2 samples, got {t.size}")
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
-        raise InputError(f"{where}: time column has {t[bad[0]]!r} at sample {bad[0]}")
+        raise InputError(f"{where}: time column has {_show(t[bad[0]])} at sample {bad[0]}")
     steps = np.diff(t)
     dt_med = float(np.median(steps))
     if dt_med <= 0:
-        raise InputError(f"{where}: time column does not increase (median step {dt_med!r} s)")
+        raise InputError(f"{where}: time column does not increase (median step "
+                         f"{_show(dt_med)} s)")
+    if rate_hz is None and 1.0 / dt_med < MIN_RATE_HZ:
+        ms = " - it looks like milliseconds" if 1e-3 / dt_med >= MIN_RATE_HZ else ""
+        raise InputError(f"{where}: the time column steps by {dt_med:.6g}, i.e. "
+                         f"{1.0 / dt_med:.6g} Hz in seconds{ms}; give --time-unit ms (or the "
+                         "right unit), or --rate HZ")
     if rate_hz is None:
         rate_hz = 1.0 / dt_med
         if abs(rate_hz - round(rate_hz)) <= 1e-6 * rate_hz:  # printed time stamps: snap to Hz
@@ -474,7 +514,7 @@ def _grid(t: np.ndarray, rate_hz: float | None, where: str) -> tuple[np.ndarray,
     off = np.flatnonzero((k < 1) | (np.abs(ratio - k) > UNIFORM_RTOL))
     if off.size:
         i = int(off[0]) + 1
-        raise InputError(f"{where}: non-uniform sampling at sample {i} (t = {t[i]!r} s): step "
+        raise InputError(f"{where}: non-uniform sampling at sample {i} (t = {_show(t[i])} s): step "
                          f"{steps[i - 1]:.6g} s, sample time {1.0 / rate_hz:.6g} s")
     return np.concatenate([[0], np.cumsum(k, dtype=np.int64)]), float(rate_hz)
 
@@ -503,17 +543,12 @@ def _fill(t, acc, missing, fill: str, max_fill: int, where: str):
     if not runs:
         return []
     a, b = runs[0]
-    if fill == "none":  # the first run: grid index a is also the file's sample index
-        what = (f"time gap of {b - a} sample(s) after sample {a - 1} (t = {t[a - 1]:.6g} s)"
-                if np.isnan(t[a]) else f"NaN acceleration at sample {a} (t = {t[a]:.6g} s)")
-        raise InputError(f"{where}: {what}; --fill interpolate fills runs of up to "
-                         "--max-fill samples")
+    if fill == "none" or a == 0 or b == t.size:
+        _refuse_run(where, t, a, b, fill, max_fill)
     report = []
     for a, b in runs:
         if a == 0 or b == t.size or b - a > max_fill:
-            why = "at the record's end" if a == 0 or b == t.size else f"longer than {max_fill}"
-            raise InputError(f"{where}: cannot fill {b - a} missing samples from sample {a} "
-                             f"({why}); cut the record with --start/--stop or fix the file")
+            _refuse_run(where, t, a, b, fill, max_fill)
         w = np.arange(1, b - a + 1) / (b - a + 1)
         t[a:b] = t[a - 1] + w * (t[b] - t[a - 1])
         acc[a:b] = acc[a - 1] + np.outer(w, acc[b] - acc[a - 1])
@@ -521,9 +556,44 @@ def _fill(t, acc, missing, fill: str, max_fill: int, where: str):
     return report
 
 
+def _refuse_run(where: str, t, a: int, b: int, fill: str, max_fill: int) -> None:
+    """One line for a run ``a..b-1`` of missing samples, with advice that works there.
+
+    Interpolation needs a sample on both sides, so a run at the start or the
+    end of the record can only be cut from the file (``--start``/``--stop``
+    choose the statistics window; the estimators still read every sample).
+    """
+    n = b - a
+    if np.isnan(t[a]):
+        what = f"time gap of {n} sample(s) after sample {a - 1} (t = {t[a - 1]:.6g} s)"
+    else:
+        what = f"NaN acceleration at sample {a} (t = {t[a]:.6g} s; {n} sample(s) in a row)"
+    if a == 0:
+        advice = f"they start the record: delete its first {n} data row(s) from the file"
+    elif b == t.size:
+        advice = f"they end the record: delete its last {n} data row(s) from the file"
+    elif fill == "none":
+        advice = (f"--fill interpolate fills runs of up to --max-fill samples "
+                  f"(now {max_fill})")
+    else:
+        advice = f"longer than {max_fill} (--max-fill): raise --max-fill to {n} or fix the file"
+    raise InputError(f"{where}: {what}; {advice}")
+
+
+def _trailing_empty(data: dict, used: list) -> int:
+    """Rows at the end where every used column is empty (a spreadsheet's ``,,`` rows)."""
+    import pandas as pd
+
+    empty = np.ones(len(data[used[0]]), dtype=bool)
+    for c in used:
+        empty &= pd.isna(pd.Series(data[c])).to_numpy()
+    keep = np.flatnonzero(~empty)
+    return empty.size - (int(keep[-1]) + 1 if keep.size else 0)
+
+
 def read_recording(path, columns: dict | None = None, rate_hz: float | None = None,
                    g: bool = False, fill: str = "none",
-                   max_fill: int = DEFAULT_MAX_FILL) -> Recording:
+                   max_fill: int = DEFAULT_MAX_FILL, time_unit: str | None = None) -> Recording:
     """Read two acceleration channels from a CSV, NPZ or Parquet file.
 
     Parameters
@@ -541,6 +611,10 @@ def read_recording(path, columns: dict | None = None, rate_hz: float | None = No
         agree with it (0.1 %) when there is one.
     g : bool
         The channels are in g: multiplied by :data:`G`.
+    time_unit : {"s", "ms"} or None
+        Unit of the time column; ``None`` guesses milliseconds from a name
+        ending in ``ms`` and otherwise takes seconds (a column that then
+        implies less than :data:`MIN_RATE_HZ` is refused, naming ms).
     fill : {"none", "interpolate"}
         What to do with NaN accelerations and time gaps (module docstring).
     max_fill : int
@@ -558,6 +632,8 @@ def read_recording(path, columns: dict | None = None, rate_hz: float | None = No
         raise InputError(f"max_fill must be an integer >= 1, got {max_fill!r}")
     if rate_hz is not None and not (np.isfinite(rate_hz) and rate_hz > 0):
         raise InputError(f"rate must be a number of Hz > 0, got {rate_hz!r}")
+    if time_unit is not None and time_unit not in TIME_UNITS:
+        raise InputError(f"time unit must be one of {', '.join(TIME_UNITS)}, got {time_unit!r}")
     mapping = dict(columns or {})
     names, load = _open_table(path)
     chosen, guessed = _pick_columns(names, mapping, rate_hz is None, where)
@@ -567,6 +643,11 @@ def read_recording(path, columns: dict | None = None, rate_hz: float | None = No
     if len(lengths) != 1:
         raise InputError(f"{where}: columns {', '.join(used)} have different lengths "
                          f"{sorted(lengths)}")
+    notes = []
+    tail = _trailing_empty(data, used)
+    if tail:
+        data = {c: v[:len(v) - tail] for c, v in data.items()}
+        notes.append(f"ignored {tail} empty row(s) at the end of the file")
     acc = np.column_stack([_numeric(chosen[r], data[chosen[r]], where)
                            for r in ("a_frame", "a_head")])
     if g:
@@ -577,15 +658,21 @@ def read_recording(path, columns: dict | None = None, rate_hz: float | None = No
         rate = float(rate_hz)
         t, grid_acc = np.arange(acc.shape[0]) / rate, acc
     else:
-        t, grid_acc, rate = _on_grid(_numeric(chosen["t"], data[chosen["t"]], where), acc,
-                                     rate_hz, where)
+        unit = time_unit or ("ms" if chosen["t"].strip().lower().rstrip(")]").endswith("ms")
+                             else "s")
+        if unit != "s":
+            notes.append(f"time column {chosen['t']!r} read in {unit}")
+        t_file = _numeric(chosen["t"], data[chosen["t"]], where) * TIME_UNITS[unit]
+        t, grid_acc, rate = _on_grid(t_file, acc, rate_hz, where)
     del data  # the file's columns: only the grid is kept
     missing = np.isnan(grid_acc) | np.isnan(t)[:, None]
     filled = _fill(t, grid_acc, missing, fill, max_fill, where)
     bad = np.argwhere(~np.isfinite(grid_acc))
     if bad.size:
         row, col = bad[0]
-        raise InputError(f"{where}: acceleration {grid_acc[row, col]!r} at sample {row}, "
+        raise InputError(f"{where}: acceleration {_show(grid_acc[row, col])} at sample {row}, "
                          f"column {chosen[('a_frame', 'a_head')[col]]!r}")
     return Recording(t=t, acc=grid_acc, rate_hz=rate, path=where, columns=chosen,
-                     guessed=guessed, units="g" if g else "m/s2", filled=filled)
+                     guessed=guessed, units="g" if g else "m/s2", filled=notes + filled,
+                     filled_mask=missing.any(axis=1), fill_runs=tuple(_runs(missing.any(axis=1))
+                                                                      if filled else ()))

@@ -8,6 +8,7 @@ import re
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import pantograph_text, sensor_text
 
 import estimators
 from estimators.scoring import statistics
@@ -18,21 +19,6 @@ from plant.validate import InputError
 from studies import estimate as E
 from studies import estimate_report as R
 
-SENSOR_TOML = """
-rate_hz = {rate}
-noise_rms = 0.05
-[antialias]
-type = "butterworth"
-order = 4
-cutoff_hz = 250.0
-"""
-PAN_TOML = """
-name = "{name}"
-masses = [7.5, 9.0, 6.0]
-stiffness = [7000.0, 15500.0, 160.0]
-damping = [45.0, 0.1, 100.0]
-static_force = 120.0
-"""
 FAST = "akf,inertial"  # estimators cheap to fit; akf gives a variance, inertial none
 
 
@@ -62,7 +48,7 @@ def record(tmp_path_factory):
 @pytest.fixture
 def sensor_file(tmp_path):
     path = tmp_path / "sensor.toml"
-    path.write_text(SENSOR_TOML.format(rate=1000.0))
+    path.write_text(sensor_text(1000.0))
     return path
 
 
@@ -72,7 +58,8 @@ def test_outputs_match_the_python_api(record, sensor_file, tmp_path, capsys):
     assert _run([path, "--pantograph", "seed", "--sensor", sensor_file, "--estimators", FAST,
                  "--out", out]) == 0
     forces = pd.read_csv(out / "force.csv")
-    assert list(forces.columns) == ["t_s", "P_akf_N", "var_akf_N2", "P_inertial_N"]
+    assert list(forces.columns) == ["t_s", "filled", "P_akf_N", "var_akf_N2", "P_inertial_N"]
+    assert not forces["filled"].any()
     stats = pd.read_csv(out / "statistics.csv").set_index("estimator")
     for name in FAST.split(","):
         est = estimators.get(name)().fit(Pantograph.preset("seed"), 1e-3,
@@ -101,7 +88,7 @@ def test_same_inputs_same_files(record, tmp_path):
 def test_report_is_self_contained_and_escaped(record, tmp_path):
     path, _ = record
     pan = tmp_path / "p.toml"
-    pan.write_text(PAN_TOML.format(name="<script>x</script>"))
+    pan.write_text(pantograph_text(name="<script>x</script>"))
     out = tmp_path / "out"
     _run([path, "--pantograph", pan, "--estimators", FAST, "--out", out])
     html = (out / "index.html").read_text()
@@ -149,11 +136,11 @@ def _bad_cases(record_path, tmp_path):
     one = tmp_path / "one.csv"
     pd.DataFrame({"t": np.arange(3000) / 1e3, "acc_1": np.zeros(3000)}).to_csv(one, index=False)
     neg = tmp_path / "neg.toml"
-    neg.write_text(PAN_TOML.format(name="n").replace("9.0", "-9.0"))
+    neg.write_text(pantograph_text(name="n").replace("9.0", "-9.0"))
     nokey = tmp_path / "nokey.toml"
-    nokey.write_text(PAN_TOML.format(name="n").replace("static_force = 120.0", ""))
+    nokey.write_text(pantograph_text(name="n").replace("static_force = 120.0", ""))
     slow = tmp_path / "slow.toml"
-    slow.write_text(SENSOR_TOML.format(rate=500.0).replace("250.0", "100.0"))
+    slow.write_text(sensor_text(500.0).replace("250.0", "100.0"))
     base = ["--pantograph", "seed", "--estimators", "inertial"]
     return {
         "missing file": ([tmp_path / "nope.csv", *base], "does not exist"),
@@ -198,15 +185,38 @@ def test_out_must_be_a_folder(record, tmp_path):
         _run([record[0], "--pantograph", "seed", "--estimators", "inertial", "--out", target])
 
 
-def test_gravity_offset_is_warned_about(tmp_path, capsys):
-    path = tmp_path / "g.csv"
-    n = 3000
-    rng = np.random.default_rng(0)
-    pd.DataFrame({"t": np.arange(n) / 1e3, "a1": 1.0 + 0.01 * rng.standard_normal(n),
-                  "a2": 0.01 * rng.standard_normal(n)}).to_csv(path, index=False)
-    _run([path, "--pantograph", "seed", "--estimators", "inertial", "--g", "--out", tmp_path])
-    assert "warning: frame channel mean is 9.8 m/s²" in capsys.readouterr().err
-    assert "frame channel mean" in (tmp_path / "index.html").read_text()
+def test_gravity_is_removed_and_said(tmp_path, capsys, record):
+    """Gravity on one channel, an offset on the other: the same force as the de-meaned record."""
+    path, data = record
+    frame = pd.read_csv(path)
+    clean_out, g_out = tmp_path / "clean", tmp_path / "g"
+    frame["acc_1_m_s2"] += 9.80665
+    frame["acc_2_m_s2"] -= 0.3
+    frame.to_csv(tmp_path / "g.csv", index=False)
+    _run([path, "--pantograph", "seed", "--estimators", "akf", "--out", tmp_path / "kept"])
+    assert "channel means kept" in capsys.readouterr().err  # 8 s of real motion: kept
+    _run([path, "--pantograph", "seed", "--estimators", "akf", "--mean", "remove",
+          "--out", clean_out])
+    capsys.readouterr()
+    _run([tmp_path / "g.csv", "--pantograph", "seed", "--estimators", "akf", "--out", g_out])
+    err = capsys.readouterr().err
+    assert "removed each channel's mean (frame 9.8" in err and "head -0.3" in err
+    clean = pd.read_csv(clean_out / "force.csv")["P_akf_N"].to_numpy()
+    grav = pd.read_csv(g_out / "force.csv")["P_akf_N"].to_numpy()
+    assert np.max(np.abs(grav - clean)) < 1e-6
+    assert abs(grav.mean() - data.static_force) < 0.1 * data.static_force
+    assert "removed each channel" in (g_out / "index.html").read_text()
+
+
+def test_gravity_is_refused_on_request(tmp_path, record):
+    path, _ = record
+    frame = pd.read_csv(path)
+    frame["acc_1_m_s2"] += 9.80665
+    frame.to_csv(tmp_path / "g.csv", index=False)
+    out = tmp_path / "out"
+    with pytest.raises(InputError, match="the frame channel mean is more than a true"):
+        _run([tmp_path / "g.csv", "--pantograph", "seed", "--mean", "refuse", "--out", out])
+    assert not out.exists()
 
 
 def test_long_record_report_uses_binned_figures(tmp_path):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import pantograph_text, sensor_text
 
 from estimators.base import datasheet
 from plant import Pantograph
@@ -19,22 +20,8 @@ from studies.userfiles import (
     resolve_pantograph,
 )
 
-SEED_TOML = """
-name = "mine"
-masses = [7.5, 9.0, 6.0]
-stiffness = [7000.0, 15500.0, 160.0]
-damping = [45.0, 0.1, 100.0]
-static_force = 120.0
-"""
-
-SENSOR_TOML = """
-rate_hz = 1000.0
-noise_rms = 0.05
-[antialias]
-type = "butterworth"
-order = 4
-cutoff_hz = 250.0
-"""
+SEED_TOML = pantograph_text()
+SENSOR_TOML = sensor_text()
 
 
 def _write(tmp_path, name: str, text: str):
@@ -255,7 +242,7 @@ def test_nan_at_the_end_is_never_filled(tmp_path):
     a = np.zeros(100)
     a[-1] = np.nan
     path, _ = _csv(tmp_path, n=100, acc_2_m_s2=a)
-    with pytest.raises(InputError, match="record's end"):
+    with pytest.raises(InputError, match=r"they end the record: delete its last 1 data row"):
         read_recording(path, fill="interpolate")
 
 
