@@ -112,9 +112,13 @@ def _cmd_study(args) -> int:
     else:
         backend = runner.Backend("local", workers=args.workers, dashboard=args.dashboard)
     out = Path(args.out) if args.out else Path("reports") / cfg.study
+    for note in cfg.lead_notes:
+        print(f"note: {note}", file=sys.stderr)
     res = runner.run_study(cfg, out, backend, argv=list(sys.argv[1:] if args.argv is None
                                                         else args.argv), quiet=args.quiet,
-                           until_settled=args.until_settled)
+                           until_settled=args.until_settled, restart=args.restart)
+    if res["moved"] is not None:
+        print(f"moved the previous results to {res['moved']}")
     print(f"{cfg.study}: ran {res['ran']} tasks ({res['skipped']} already stored), "
           f"{res['failed']} failed estimator rows, {res['wall_s']:.1f} s")
     if args.until_settled is not None:
@@ -125,6 +129,10 @@ def _cmd_study(args) -> int:
                   f"{r['reason']}")
     for path in [res["store"], *res["files"].values()]:
         print(f"wrote {path}")
+    if res["failed"] and not res["scored"]:  # nothing was measured: not a result
+        print(f"error: every estimator row failed ({res['failed']}); first: "
+              f"{res['first_failure']}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -197,6 +205,9 @@ def _add_study(sub) -> None:
                     "or tied within MARGIN (p95 dynamic NRMSE, default "
                     f"{SETTLE_MARGIN:g}), or --runs is reached")
     st.add_argument("--out", metavar="DIR", help="output folder (default reports/NAME)")
+    st.add_argument("--restart", action="store_true",
+                    help="move an existing output folder aside (NAME.old-TIME) and start "
+                    "anew, instead of resuming it")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     st.set_defaults(func=_cmd_study, argv=None)
 
@@ -294,7 +305,8 @@ def main(argv: list[str] | None = None) -> int:
     -------
     int
         Exit status: 0 on success, 2 for bad input (one line on stderr), 1
-        for ``validate`` outside its bands, 130 when interrupted.
+        for ``validate`` outside its bands or a study whose every estimator
+        row failed, 130 when interrupted.
     """
     import warnings
 

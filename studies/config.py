@@ -23,7 +23,8 @@ refused naming the closest valid one. Schema (defaults in brackets)::
     runs = 200                          # draws per (speed, level) cell
     corner = true                       # add the all-+u corner (draw -1) at each level > 0
     start = "mid-run"                   # "mid-run" | "rest"
-    start_lead_s = 2.0                  # mid-run: logger on this long before the window
+    start_lead_s = 2.0                  # [2 s, clipped per speed] mid-run: logger on this
+                                        # long before the window (checked against each run)
     sensor_told = true                  # or [true, false]: fit(sensor=...) or not
 
     [sensor]                            # the default plant.sensors.Accelerometer
@@ -67,7 +68,16 @@ _PLANT = {"catenary": "en50318-2002", "source_pantograph": "en50318-2mass",
           "pantograph": "seed", "mode": "replay", "model": "modal", "dt_s": None}
 _SCENARIO = {"speeds_kmh": (50.0, 100.0, 150.0, 200.0, 250.0, 300.0),
              "uncertainty_pct": (0.0,), "runs": 1, "corner": True, "start": "mid-run",
-             "start_lead_s": 2.0, "sensor_told": True}
+             "start_lead_s": None, "sensor_told": True}
+
+#: Default mid-run lead (s): about the convergence time of the online estimators.
+DEFAULT_START_LEAD_S = 2.0
+#: Where the default lead does not fit a run (the report window starts less
+#: than 2 s into it: 320 km/h on both catenaries), it is clipped to this
+#: fraction of the run-in, so the logger does not start in the first 10 % of
+#: the run, where the coupled run still settles from its static start
+#: (:func:`plant.coupled.default_x_start`). Where it fits it is used as is.
+LEAD_FRACTION = 0.9
 _EXECUTION = {"batch_draws": 25}
 _CASE = {"label", "sensor", "declared", "told"}
 _ESTIMATOR = {"name", "params", "label"}
@@ -156,8 +166,14 @@ class StudyConfig:
         Whether each level > 0 adds the deterministic all-+u draw (-1).
     start : str
         ``"mid-run"`` or ``"rest"``.
-    start_lead_s : float
-        Seconds between the mid-run switch-on and the report window.
+    start_lead_s : float or None
+        Seconds between the mid-run switch-on and the report window as
+        configured (``None``: the default, :data:`DEFAULT_START_LEAD_S`
+        clipped per speed).
+    start_leads : tuple of (float, float)
+        ``(speed_kmh, lead_s)`` actually used at each speed (mid-run only).
+    lead_notes : tuple of str
+        One line per speed whose default lead was clipped.
     cases : tuple of SensorCase
         Sensor variants (one ``default`` outside the sensors study).
     estimators : tuple of EstimatorSpec
@@ -183,13 +199,15 @@ class StudyConfig:
     runs: int
     corner: bool
     start: str
-    start_lead_s: float
+    start_lead_s: float | None
     cases: tuple
     estimators: tuple
     batch_draws: int
     seed: int | None = None
     quick: bool = False
     default_sensor: tuple = field(default=())
+    start_leads: tuple = ()
+    lead_notes: tuple = ()
 
     def to_dict(self) -> dict:
         """The resolved configuration as plain JSON-able data."""
@@ -202,9 +220,10 @@ class StudyConfig:
         return _jsonable(out)
 
     def identity(self) -> dict:
-        """What must match for a resumed study: everything but the seed."""
+        """What must match for a resumed study: everything but the seed and the notes."""
         out = self.to_dict()
         out.pop("seed")
+        out.pop("lead_notes")
         return out
 
     def draws(self, level: float) -> list[int]:
@@ -222,7 +241,8 @@ def load(name: str, path=None, *, quick: bool = False, runs: int | None = None,
     name : str
         Study name; with ``path=None`` it selects ``studies/configs/<name>.toml``.
     path : path-like, optional
-        A TOML file of one's own.
+        A TOML file of one's own. Relative file paths inside it (pantograph
+        TOMLs) are resolved against its folder, not the working directory.
     quick : bool
         Apply the file's ``[quick]`` overrides (a small but complete study).
     runs : int, optional
@@ -265,13 +285,95 @@ def load(name: str, path=None, *, quick: bool = False, runs: int | None = None,
     sensor = _sensor_fields(raw.get("sensor", {}), "[sensor]", {})
     cases = _cases(raw.get("cases"), sensor, scenario["sensor_told"])
     cfg = StudyConfig(
-        study=str(name), kind=kind, **_plant(plant, cases), **_scenario(scenario),
+        study=str(name), kind=kind, **_plant(plant, cases, Path(path).resolve().parent),
+        **_scenario(scenario),
         cases=cases, estimators=_estimators(raw.get("estimators"), estimators),
         batch_draws=_int("execution.batch_draws", execution["batch_draws"], 1),
         seed=_seed(raw.get("seed") if seed is None else seed), quick=quick,
         default_sensor=_freeze(sensor),
     )
-    return cfg
+    leads, notes = start_leads(cfg)
+    return replace(cfg, start_leads=leads, lead_notes=notes)
+
+
+def run_in_s(catenary, pantograph, speed_kmh: float, dt: float) -> float:
+    """Time from a run's first sample to its first report-window sample (s).
+
+    The same geometry :func:`plant.coupled.run` uses by default (start
+    :func:`plant.coupled.default_x_start`, the two central spans as window),
+    without running it: the first sample at or after the window start on the
+    grid ``k dt`` (what :func:`plant.drive.window_start_s` returns).
+
+    Parameters
+    ----------
+    catenary : plant.Catenary
+    pantograph : plant.Pantograph
+        The pantograph of the coupled run (its static force sets the start).
+    speed_kmh : float
+        Train speed (km/h).
+    dt : float
+        Time step of the run (s).
+
+    Returns
+    -------
+    float
+    """
+    from plant.coupled import _default_window, default_x_start
+
+    v = speed_kmh / 3.6
+    w0 = _default_window(catenary)[0]
+    x0 = default_x_start(catenary, pantograph)
+    return math.ceil((w0 - x0) / (v * dt) - 1e-9) * dt
+
+
+def start_leads(cfg: StudyConfig) -> tuple[tuple, tuple]:
+    """The mid-run lead at each speed, checked against that speed's run.
+
+    An explicit ``start_lead_s`` must end before the report window at every
+    speed (else one-line InputError naming the speed and the run-in it must
+    stay below); the default :data:`DEFAULT_START_LEAD_S` is used where it
+    fits and clipped to :data:`LEAD_FRACTION` of the run-in where it does
+    not, each clip reported in a note.
+
+    Parameters
+    ----------
+    cfg : StudyConfig
+        The resolved study.
+
+    Returns
+    -------
+    leads : tuple of (float, float)
+        ``(speed_kmh, lead_s)``; empty for ``start = "rest"``.
+    notes : tuple of str
+    """
+    if cfg.start == "rest":
+        return (), ()
+    from plant import Catenary
+
+    from .userfiles import resolve_pantograph
+
+    cat = Catenary.preset(cfg.catenary)
+    source = resolve_pantograph(cfg.pantograph if cfg.mode == "coupled"
+                                else cfg.source_pantograph)
+    leads, notes = [], []
+    for speed in sorted(cfg.speeds_kmh):
+        cat.check_speed(speed)
+        run_in = run_in_s(cat, source, speed, cfg.dt_s)
+        if cfg.start_lead_s is not None:
+            if not cfg.start_lead_s < run_in:
+                raise InputError(
+                    f"scenario.start_lead_s {cfg.start_lead_s:g} s does not fit the run at "
+                    f"{speed:g} km/h on {cfg.catenary}: its report window starts "
+                    f"{run_in:.3g} s after the run's start (give a lead below that)")
+            lead = cfg.start_lead_s
+        else:
+            lead = (DEFAULT_START_LEAD_S if DEFAULT_START_LEAD_S < run_in
+                    else LEAD_FRACTION * run_in)
+            if lead != DEFAULT_START_LEAD_S:
+                notes.append(f"start lead at {speed:g} km/h clipped to {lead:.3g} s "
+                             f"(the report window starts {run_in:.3g} s into the run)")
+        leads.append((float(speed), float(lead)))
+    return tuple(leads), tuple(notes)
 
 
 def with_seed(cfg: StudyConfig, seed: int) -> StudyConfig:
@@ -357,7 +459,17 @@ def _seed(value) -> int | None:
     return _int("seed", value, 0)
 
 
-def _plant(plant: dict, cases: tuple) -> dict:
+def _resolve_path(value, base: Path):
+    """A file path relative to the config file's folder (a preset name unchanged)."""
+    from .userfiles import _is_path
+
+    if not isinstance(value, str) or not _is_path(value):
+        return value
+    path = Path(value).expanduser()
+    return str(path if path.is_absolute() else (base / path).resolve())
+
+
+def _plant(plant: dict, cases: tuple, base: Path) -> dict:
     from plant import Catenary
     from plant.catenary import PRESETS
 
@@ -365,6 +477,7 @@ def _plant(plant: dict, cases: tuple) -> dict:
     from .userfiles import resolve_pantograph
 
     for key in ("source_pantograph", "pantograph"):  # a preset name or a pantograph TOML
+        plant[key] = _resolve_path(plant[key], base)
         try:
             resolve_pantograph(plant[key])
         except InputError as exc:
@@ -401,8 +514,9 @@ def _scenario(sc: dict) -> dict:
         "runs": _int("scenario.runs (draws per cell)", sc["runs"], 1),
         "corner": _bool("scenario.corner", sc["corner"]),
         "start": _choice("scenario.start", sc["start"], ("mid-run", "rest")),
-        "start_lead_s": _number("scenario.start_lead_s", sc["start_lead_s"], lo=0.0,
-                                lo_open=True),
+        "start_lead_s": (None if sc["start_lead_s"] is None else
+                         _number("scenario.start_lead_s", sc["start_lead_s"], lo=0.0,
+                                 lo_open=True)),
     }
 
 
@@ -459,8 +573,8 @@ def _cases(raw, sensor: dict, told_default) -> tuple:
 def _estimators(raw, keep: list[str] | None) -> tuple:
     import estimators
 
-    if raw is None:
-        raw = list(estimators.names())
+    if raw is None:  # every estimator that loads; a broken plugin is warned about, left out
+        raw = list(estimators.available())
     if not isinstance(raw, list) or not raw:
         raise InputError(f"estimators must be a non-empty list, got {raw!r}")
     specs = [_estimator(i, item) for i, item in enumerate(raw)]
@@ -493,9 +607,10 @@ def _estimator(i: int, item) -> EstimatorSpec:
     name = _choice("estimator", item["name"], estimators.names())
     params = item.get("params", {})
     _keys(params, set(params), f"{where}.params")
-    cls = estimators.get(name)
+    cls = estimators.get(name)  # a broken plugin named here: PluginError, one line
     _keys(params, set(cls._param_names()), f"{where}.params of {name!r}")
-    try:
+    try:  # the declared constraints (estimators._constraints), then the constructor
+        cls.validate_params(params)
         cls(**params)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{where} ({name}): {str(exc).splitlines()[0]}") from None

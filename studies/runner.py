@@ -28,7 +28,8 @@ import numpy as np
 from plant.validate import InputError
 
 from . import config as _config
-from .store import Store, config_hash
+from . import identity as _identity
+from .store import Store
 from .tasks import Context, Fitted, TaskSpec, run_task
 
 #: Seconds to wait for a Dask scheduler before giving up.
@@ -357,7 +358,11 @@ def _now() -> str:
 def _start_text(cfg) -> str:
     if cfg.start == "rest":
         return "at rest, logger on from the run's first sample"
-    return f"mid-run, {cfg.start_lead_s:g} s before the report window"
+    leads = sorted({round(lead, 6) for _, lead in cfg.start_leads})
+    if len(leads) == 1:
+        return f"mid-run, {leads[0]:g} s before the report window"
+    per = ", ".join(f"{lead:.3g} s at {speed:g} km/h" for speed, lead in cfg.start_leads)
+    return f"mid-run, before the report window: {per}"
 
 
 def initial_meta(cfg, classes, argv, entropy: int) -> dict:
@@ -365,9 +370,11 @@ def initial_meta(cfg, classes, argv, entropy: int) -> dict:
     from .userfiles import resolve_pantograph
 
     sensor = dict(cfg.default_sensor)
+    ident = _identity.identity(cfg, classes)
     return {
         "study": cfg.study, "kind": cfg.kind, "config": cfg.to_dict(), "argv": list(argv),
-        "seed_entropy": int(entropy), "config_hash": config_hash(cfg.identity()),
+        "seed_entropy": int(entropy), "identity": ident,
+        "config_hash": _identity.identity_hash(ident),
         "catenary": cfg.catenary, "source_pantograph": cfg.source_pantograph,
         "pantograph": cfg.pantograph, "mode": cfg.mode, "model": cfg.model, "dt_s": cfg.dt_s,
         "sensor": {k: list(v) if isinstance(v, tuple) else v for k, v in sensor.items()},
@@ -393,15 +400,39 @@ def _runtime_classes(cfg, classes) -> dict:
             if estimators.source(e.name) == "runtime"}
 
 
-def open_store(cfg, out_dir: Path) -> tuple[Store, int | None]:
-    """Check ``out_dir`` (InputError if it holds another study); the stored entropy if any."""
+def open_store(cfg, out_dir: Path, classes: dict | None = None, *,
+               restart: bool = False) -> tuple[Store, int | None]:
+    """Check ``out_dir`` and return its store and the stored entropy (``None``: a new study).
+
+    Parameters
+    ----------
+    cfg : studies.config.StudyConfig
+        The resolved study.
+    out_dir : Path
+        Output folder.
+    classes : dict, optional
+        Estimator label -> class (their code is part of the identity).
+    restart : bool
+        An existing store will be moved aside (:func:`move_aside`) rather
+        than resumed: nothing is checked against it and nothing moved yet.
+
+    Returns
+    -------
+    (Store, int or None)
+
+    Raises
+    ------
+    plant.validate.InputError
+        If ``out_dir`` holds a store of another identity (saying what
+        changed), another seed, or a file that is not a study store.
+    """
     store = Store(out_dir)
-    if not store.exists():
-        if out_dir.exists() and not out_dir.is_dir():
-            raise InputError(f"--out {str(out_dir)!r} exists and is not a folder")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"--out {str(out_dir)!r} exists and is not a folder")
+    if not store.exists() or restart:
         return store, None
     try:
-        store.check_same(config_hash(cfg.identity()), cfg.study)
+        store.check_same(_identity.identity(cfg, classes), cfg.study)
         stored = store.meta()
     except InputError:
         raise
@@ -410,8 +441,35 @@ def open_store(cfg, out_dir: Path) -> tuple[Store, int | None]:
     entropy = int(stored["seed_entropy"])
     if cfg.seed is not None and cfg.seed != entropy:
         raise InputError(f"{out_dir} holds this study with seed {entropy}, not {cfg.seed}: "
-                         "use another --out or the same seed")
+                         "use the same seed, --restart, or another --out")
     return store, entropy
+
+
+def move_aside(out_dir: Path) -> Path | None:
+    """Rename an existing output folder to ``<name>.old-<UTC time>`` (``--restart``).
+
+    A rename within one parent folder is atomic: the old store, its CSVs and
+    its report stay together and nothing is mixed into the new study.
+
+    Parameters
+    ----------
+    out_dir : Path
+        The output folder.
+
+    Returns
+    -------
+    Path or None
+        The new name of the old folder, or ``None`` if there was none.
+    """
+    if not Store(out_dir).exists():
+        return None
+    stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%SZ")
+    target = out_dir.with_name(f"{out_dir.name}.old-{stamp}")
+    i = 1
+    while target.exists():
+        target, i = out_dir.with_name(f"{out_dir.name}.old-{stamp}-{i}"), i + 1
+    out_dir.rename(target)
+    return target
 
 
 def prepare(cfg, entropy: int, ex, classes, progress=None) -> Context:
@@ -437,7 +495,7 @@ def prepare(cfg, entropy: int, ex, classes, progress=None) -> Context:
     fits = {k: fitted[s] for k, s in mapping.items()}
     return Context(
         entropy=int(entropy), kind=cfg.kind, mode=cfg.mode, start=cfg.start,
-        start_lead_s=cfg.start_lead_s, nominal=nominal, records=records, cases=cfg.cases,
+        start_lead_s=dict(cfg.start_leads), nominal=nominal, records=records, cases=cfg.cases,
         fits=fits, labels=tuple(e.label for e in cfg.estimators),
         catenary=cat if cfg.mode == "coupled" else None, model=cfg.model,
         sensors={c.label: c.real_sensor() for c in cfg.cases},
@@ -452,7 +510,7 @@ def _light(record):
 
 
 def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False,
-              until_settled: float | None = None) -> dict:
+              until_settled: float | None = None, restart: bool = False) -> dict:
     """Run (or resume) a study into ``out_dir`` and export its report.
 
     Parameters
@@ -472,26 +530,34 @@ def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False,
         :data:`SETTLE_ROUND_DRAWS` random draws per (speed, level) cell until
         every recommendation of the cell is settled or tied within this
         margin, or ``cfg.runs`` is reached (:func:`_run_until_settled`).
+    restart : bool
+        Move an existing output folder aside (:func:`move_aside`) once the
+        input is known to be good, and start a new store.
 
     Returns
     -------
     dict
-        ``{"store": Path, "ran": int, "skipped": int, "failed": int, "wall_s": float,
-        "files": {name: Path}}``.
+        ``{"store": Path, "ran": int, "skipped": int, "failed": int, "scored": int,
+        "wall_s": float, "files": {name: Path}, "moved": Path or None,
+        "first_failure": str or None}`` (``scored``: score rows in the store).
     """
     from tqdm import tqdm
 
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
     classes = _classes(cfg)
-    store, stored_entropy = open_store(cfg, out_dir)
+    store, stored_entropy = open_store(cfg, out_dir, classes, restart=restart)
     entropy = (stored_entropy if stored_entropy is not None
                else cfg.seed if cfg.seed is not None else np.random.SeedSequence().entropy)
     cfg = _config.with_seed(cfg, entropy)
     fit_specs(cfg, classes)  # the case/rate checks, before anything is created
+    moved = None
     ex = executor(backend)
     try:
         ex.check_shippable(_runtime_classes(cfg, classes))
+        if restart:  # every check passed: only now is the old folder moved
+            moved = move_aside(out_dir)
+            store = Store(out_dir)
         if not store.exists():
             store.create(initial_meta(cfg, classes, argv, entropy))
         else:
@@ -520,7 +586,7 @@ def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False,
         _named_examples(cfg, store, entropy, ex, classes)
     finally:
         ex.close()
-    return _finish(store, cfg, out_dir, t0, skipped, ran)
+    return _finish(store, cfg, out_dir, t0, skipped, ran) | {"moved": moved}
 
 
 def _named_examples(cfg, store: Store, entropy: int, ex, classes) -> None:
@@ -654,7 +720,9 @@ def _finish(store: Store, cfg, out_dir: Path, t0: float, skipped: int, ran: int)
     files = export(out_dir, store)
     store.close()
     return {"store": store.path, "ran": ran, "skipped": skipped, "failed": int(len(failures)),
-            "wall_s": wall, "files": files}
+            "scored": int(len(scores)), "wall_s": wall, "files": files,
+            "first_failure": (f"{failures['label'].iloc[0]}: {failures['message'].iloc[0]}"
+                              if len(failures) else None)}
 
 
 def export(out_dir: Path, store: Store) -> dict:

@@ -3,8 +3,9 @@
 ``study.sqlite`` (stdlib :mod:`sqlite3`, WAL journal) holds
 
 * ``meta``: key -> JSON value (the study's metadata, see :meth:`Store.meta`),
-  including ``config_hash``, the hash of the resolved configuration a resumed
-  study must match;
+  including ``identity`` (:func:`studies.identity.identity`: configuration,
+  input-file contents, code version) and ``config_hash``, its hash, which a
+  resumed study must match;
 * ``tasks``: one row per finished task (UNIQUE ``task_key``);
 * ``scores``: one row per (speed, level, draw, sensor case, label), UNIQUE;
 * ``failures``: one row per estimator label that raised or returned
@@ -28,7 +29,6 @@ task completely or not at all, and a rerun does exactly the missing ones.
 
 from __future__ import annotations
 
-import hashlib
 import io
 import json
 import sqlite3
@@ -102,11 +102,6 @@ CREATE TABLE IF NOT EXISTS examples_estimate (speed_kmh REAL, uncertainty_pct RE
                                                       sensor_case, label));
 CREATE TABLE IF NOT EXISTS stops ({_cols(STOP_COLUMNS)}, UNIQUE (speed_kmh, uncertainty_pct));
 """
-
-
-def config_hash(identity: dict) -> str:
-    """Hash of a resolved configuration (``StudyConfig.identity()``)."""
-    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def _blob(arr) -> bytes | None:
@@ -183,14 +178,29 @@ class Store:
         """Bring an existing store's schema up to this code's (resume of an older store)."""
         self._upgrade()
 
-    def check_same(self, config_hash_: str, study: str) -> None:
-        """Refuse (InputError) if the stored study has another configuration."""
+    def check_same(self, identity: dict, study: str) -> None:
+        """Refuse (InputError) if the stored study has another identity.
+
+        Parameters
+        ----------
+        identity : dict
+            This run's :func:`studies.identity.identity`.
+        study : str
+            This run's study name, for the message.
+
+        Raises
+        ------
+        plant.validate.InputError
+            One line saying what changed (:func:`studies.identity.describe_change`).
+        """
+        from .identity import describe_change, identity_hash
+
         stored = self.meta()
-        if stored.get("config_hash") != config_hash_:
+        if stored.get("config_hash") != identity_hash(identity):
             raise InputError(
-                f"{self.path.parent} holds study {stored.get('study')!r} with another "
-                f"configuration (hash {stored.get('config_hash')} != {config_hash_} for "
-                f"{study!r}): use another --out or the same arguments")
+                f"{self.path.parent} holds study {stored.get('study')!r}, which differs from "
+                f"{study!r}: {describe_change(stored.get('identity'), identity)}; rerun with "
+                "--restart to move the old results aside, or use another --out")
 
     # --------------------------------------------------------------- writes
     def update_meta(self, values: dict) -> None:

@@ -107,8 +107,9 @@ class Context:
         The study's SeedSequence entropy.
     kind, mode, start : str
         Study kind, drive mode, ``"mid-run"`` or ``"rest"``.
-    start_lead_s : float
-        Mid-run switch-on lead before the report window (s).
+    start_lead_s : dict
+        Speed (km/h) -> mid-run switch-on lead before the report window (s),
+        checked against each run by :func:`studies.config.start_leads`.
     nominal : plant.Pantograph
         The estimation pantograph (nominal model; its F0 is the prior).
     records : dict
@@ -129,7 +130,7 @@ class Context:
     kind: str
     mode: str
     start: str
-    start_lead_s: float
+    start_lead_s: dict
     nominal: Pantograph
     records: dict
     cases: tuple
@@ -234,7 +235,8 @@ def run_task(spec: TaskSpec, ctx: Context) -> TaskResult:
         panto = true_pantograph(ctx.nominal, spec.uncertainty_pct, draw, param_seed)
         record = _truth_record(spec, ctx, panto)
         driven = nominal_memo if panto is ctx.nominal else _memo(panto)
-        start = None if ctx.start == "rest" else window_start_s(record) - ctx.start_lead_s
+        start = (None if ctx.start == "rest"
+                 else window_start_s(record) - ctx.start_lead_s[spec.speed_kmh])
         head_err = 100.0 * (panto.head_mass - ctx.nominal.head_mass) / ctx.nominal.head_mass
         for case in ctx.cases:
             sensor = ctx.sensors[case.label]
