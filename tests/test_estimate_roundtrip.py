@@ -18,6 +18,7 @@ import argparse
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import sensor_text
 
 import estimators
 from estimators.scoring import statistics
@@ -26,15 +27,6 @@ from plant.drive import simulate
 from plant.sensors import Accelerometer
 from studies import estimate as E
 from studies.cli import _save_sensor
-
-SENSOR_TOML = """
-rate_hz = 1000.0
-noise_rms = 0.05
-[antialias]
-type = "butterworth"
-order = 4
-cutoff_hz = 250.0
-"""
 
 STD_RTOL = 0.2
 MEAN_TOL_N = 3.0
@@ -50,7 +42,7 @@ def roundtrip(tmp_path_factory):
                        mode="replay", seed=7)
     csv = _save_sensor(data, tmp / "run.csv")
     sensor = tmp / "sensor.toml"
-    sensor.write_text(SENSOR_TOML)
+    sensor.write_text(sensor_text())
     window = (float(data.t[data.in_window][0]), float(data.t[data.in_window][-1]))
     parser = argparse.ArgumentParser()
     E.add_parser(parser.add_subparsers())

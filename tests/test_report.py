@@ -457,8 +457,11 @@ def test_tiny_real_study_exports_its_report(tmp_path):
                  "--out", str(out)]) == 0
     scores = pd.read_csv(out / "scores.csv")
     failures = Store(out / "study.sqlite").failures()
-    # u = 0: draws 0, 1; u = 10: the corner and draws 0, 1; three estimators
-    assert len(scores) + len(failures) == 5 * 3
+    # u = 0: draws 0, 1; u = 10: the corner and draws 0, 1; three estimators, none failing
+    assert failures.empty, failures["message"].tolist()
+    assert len(scores) == 5 * 3
+    assert scores.groupby("label").size().to_dict() == dict.fromkeys(
+        ["inertial", "akf-rts", "<script>alert(1)</script>"], 5)
     summ = pd.read_csv(out / "summary.csv")
     assert set(summ["signal"]) <= {"truth", "inertial", "akf-rts", "<script>alert(1)</script>"}
     assert (summ["signal"] == "truth").sum() == 2

@@ -7,8 +7,8 @@ import textwrap
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import registered
 
-import estimators
 from estimators import ForceEstimator
 from estimators.base import Estimate
 from studies import config, runner, tasks
@@ -42,8 +42,6 @@ class Flaky(ForceEstimator):
         return Estimate(force=np.full(acc.shape[0], value), variance=var)
 
 
-if "test-flaky" not in estimators.names():
-    estimators.register("test-flaky", Flaky)
 
 TINY = """
 kind = "robustness"
@@ -252,8 +250,11 @@ class DriverOnly(Flaky):
         super().__init__(mode)
 
 
-if "test-driver-only" not in estimators.names():
-    estimators.register("test-driver-only", DriverOnly)
+@pytest.fixture(scope="module", autouse=True)
+def _test_estimators():
+    """This module's runtime estimators, for its tests only (tests/conftest.py)."""
+    with registered({"test-flaky": Flaky, "test-driver-only": DriverOnly}):
+        yield
 
 
 def test_runtime_estimator_the_workers_cannot_load_is_refused(tmp_path, capsys):

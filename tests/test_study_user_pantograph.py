@@ -3,23 +3,16 @@
 from __future__ import annotations
 
 import pytest
+from conftest import pantograph_text
 
 from plant.validate import InputError
 from studies.cli import main
 from studies.config import load
 
-PAN = """
-name = "my-seed"
-masses = [7.5, 9.0, 6.0]
-stiffness = [7000.0, 15500.0, 160.0]
-damping = [45.0, 0.1, 100.0]
-static_force = 110.0
-"""
-
 
 def test_study_config_accepts_a_pantograph_toml(tmp_path):
     pan = tmp_path / "my.toml"
-    pan.write_text(PAN)
+    pan.write_text(pantograph_text("my-seed", 110.0))
     cfg_file = tmp_path / "study.toml"
     cfg_file.write_text(f'kind = "speeds"\nestimators = ["inertial"]\n[plant]\n'
                         f'pantograph = "{pan}"\n[scenario]\nspeeds_kmh = [250]\nruns = 1\n')
@@ -43,6 +36,6 @@ def test_study_config_refuses_a_bad_pantograph_file(tmp_path):
 
 def test_simulate_accepts_a_pantograph_toml(tmp_path, capsys):
     pan = tmp_path / "my.toml"
-    pan.write_text(PAN)
+    pan.write_text(pantograph_text("my-seed", 110.0))
     assert main(["simulate", "--speed", "250", "--pantograph", str(pan), "--mode", "coupled"]) == 0
     assert "my-seed" in capsys.readouterr().out

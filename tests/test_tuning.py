@@ -220,7 +220,7 @@ def test_record_tuning_follows_the_force_spectrum(model, sensor):
     assert tuned["on_bound"] == ()
     # a force without power above 5 Hz: a longer length scale than the 0.3-20 Hz training fit
     assert tuned["length_scale"] > 2.0 * g.training_fit_["length_scale"]
-    assert tuned["log_likelihood"] > g.tune(slow)["log_likelihood"] - 1e-6  # deterministic
+    assert g.tune(slow) == tuned  # deterministic: the same record gives the same numbers
     a = AugmentedKalmanFilter(tuning="record").fit(model, DT, sensor=sensor)
     out = a.tune(slow)
     assert out["on_bound"] == () and out["force_rw_std"] < 0.7 * 50.0
