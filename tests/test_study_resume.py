@@ -83,4 +83,5 @@ def test_sigkill_then_resume_equals_uninterrupted(tmp_path):
     other = subprocess.run(_argv(cfg, out) + ["--runs", "2"], env=env, capture_output=True,
                            text=True)
     assert other.returncode == 2
-    assert other.stderr.strip().count("\n") == 0 and "another configuration" in other.stderr
+    assert other.stderr.strip().count("\n") == 0
+    assert "the configuration changed: runs 4 -> 2" in other.stderr  # says what changed

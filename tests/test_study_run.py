@@ -181,7 +181,7 @@ def test_rerun_same_args_runs_nothing_other_args_refused(serial, tiny, capsys):
     assert main(["study", "tiny", "--config", str(tiny), "--seed", "11", "--quiet",
                  "--serial", "--runs", "3", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "another configuration" in err[0]
+    assert len(err) == 1 and "the configuration changed: runs 2 -> 3" in err[0]
     assert main(["study", "tiny", "--config", str(tiny), "--seed", "99", "--quiet",
                  "--serial", "--out", str(out)]) == 2
     assert "seed" in capsys.readouterr().err
