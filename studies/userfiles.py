@@ -498,7 +498,9 @@ def _grid(t: np.ndarray, rate_hz: float | None, where: str) -> tuple[np.ndarray,
         raise InputError(f"{where}: time column does not increase (median step "
                          f"{_show(dt_med)} s)")
     if rate_hz is None and 1.0 / dt_med < MIN_RATE_HZ:
-        ms = " - it looks like milliseconds" if 1e-3 / dt_med >= MIN_RATE_HZ else ""
+        in_ms = 1.0 / (dt_med * TIME_UNITS["ms"])
+        ms = (f" - it looks like milliseconds ({in_ms:.6g} Hz)" if in_ms >= MIN_RATE_HZ
+              else "")
         raise InputError(f"{where}: the time column steps by {dt_med:.6g}, i.e. "
                          f"{1.0 / dt_med:.6g} Hz in seconds{ms}; give --time-unit ms (or the "
                          "right unit), or --rate HZ")
