@@ -561,7 +561,7 @@ class TwinBeforeFit(InertialCorrection):
 BROKEN: dict[type, set[str]] = {
     TrivialPrior: {"nominal_accuracy", "ood_accuracy"},
     NoDefault: {"default_constructible"},
-    VarKeywords: {"default_constructible", "parameters_declared"},  # declares hidden ones
+    VarKeywords: {"default_constructible"},
     UndeclaredParam: {"parameters_declared"},
     DropsParam: {"params_round_trip"},
     SetParamsNoSelf: {"params_round_trip"},

@@ -90,6 +90,11 @@ def check_parameters_declared(h: Harness) -> None:
 
     The declarations (``_parameter_constraints``, :mod:`estimators._constraints`)
     are what a study configuration is checked against before anything runs.
+
+    Parameters
+    ----------
+    h : Harness
+        The class under test.
     """
     from .._constraints import check_declaration
 
