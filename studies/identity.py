@@ -88,7 +88,7 @@ def code_version(classes: dict | None = None) -> dict:
     Parameters
     ----------
     classes : dict, optional
-        Estimator label -> class; classes defined outside :data:`ROOT`
+        Estimator label -> class; classes defined outside :data:`SCORE_SOURCES`
         (plugins, runtime registrations) add the hash of their module file.
 
     Returns
@@ -97,12 +97,13 @@ def code_version(classes: dict | None = None) -> dict:
         ``{"version": str or None, "sources": str, "estimators": {label: hash}}``.
     """
     external = {}
+    ours = {f.resolve() for f in source_files()}
     for label, cls in sorted((classes or {}).items()):
         try:
             path = Path(inspect.getsourcefile(cls) or "")
         except TypeError:  # built in C, or defined in an interactive session
             path = Path()
-        if path.is_file() and not path.resolve().is_relative_to(ROOT):
+        if path.is_file() and path.resolve() not in ours:
             external[label] = _sha256(path.read_bytes())[:16]
         elif not path.is_file():
             external[label] = f"{cls.__module__}.{cls.__qualname__} (no source file)"
