@@ -426,8 +426,8 @@ def _pick_columns(names: list[str], mapping: dict, need_t: bool, where: str):
         raise InputError(f"{where}: one column {names[0]!r}: the file looks "
                          f"{'tab' if sep == chr(9) else repr(sep)}-separated; save it "
                          "comma-separated (the decimal mark a '.')")
-    used = [n for r, n in mapping.items() if r != "t"] + [mapping.get("t")]
-    twice = sorted({n for n in used if n is not None and used.count(n) > 1})
+    given = list(mapping.values())
+    twice = sorted({n for n in given if given.count(n) > 1})
     if twice:
         roles = [r for r, n in mapping.items() if n == twice[0]]
         raise InputError(f"{where}: column {twice[0]!r} is given for {' and '.join(roles)}; "
