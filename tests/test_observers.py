@@ -214,21 +214,24 @@ def test_explicit_poles_skip_pso(models):
     np.testing.assert_array_equal(trained.gain_, est.gain_)
     problem = LuenbergerPSO().tuning_problem(model, DT, rec)
     assert trained.cost_ == problem.cost_of_gain(trained.gain_) and trained.cost_ > 0
-    # the PSO-only parameters are neither used nor checked
-    odd = LuenbergerPSO(poles=p, n_real=3, n_particles=0, freq_range=None).fit(model, DT)
+    # the PSO-only parameters are not used (but checked against their declared constraints)
+    odd = LuenbergerPSO(poles=p, n_real=4, n_particles=2, n_iter=1,
+                        freq_range=(1.0, 2.0)).fit(model, DT)
     np.testing.assert_array_equal(odd.gain_, est.gain_)
+    with pytest.raises(ValueError, match="n_particles must be an integer >= 2, got 0"):
+        LuenbergerPSO(poles=p, n_particles=0).fit(model, DT)
 
 
 @pytest.mark.parametrize("params, match", [
-    ({"run_in": None}, "run_in must be a real number"),
-    ({"run_in": -1.0}, "run_in must be >= 0"),
+    ({"run_in": None}, "run_in must be a number >= 0, got None"),
+    ({"run_in": -1.0}, "run_in must be a number >= 0, got -1.0"),
     ({"run_in": 19.999}, "run_in must leave at least 10 training samples"),
     ({"n_real": 3}, "n_real must be even"),
     ({"n_real": 2.0}, "n_real must be an integer"),
     ({"freq_range": (10.0, 1.0)}, "freq_range must satisfy"),
-    ({"damping_range": None}, "damping_range must be a pair"),
+    ({"damping_range": None}, "damping_range must be a list or array, got None"),
     ({"n_particles": 1}, "n_particles must be an integer >= 2"),
-    ({"random_state": "zero"}, "random_state must be an integer"),
+    ({"random_state": "zero"}, "random_state must be None or an integer >= 0"),
 ])
 def test_pso_bad_parameters_raise_value_error(models, params, match):
     est = LuenbergerPSO(**{"n_particles": 2, "n_iter": 1, **params})
@@ -397,7 +400,7 @@ def test_uio_bad_parameters(models):
         with pytest.raises(ValueError, match="corner must be below the Nyquist rate 500 Hz"):
             UnknownInputObserver(corner=corner).fit(models["seed"], DT)
     for bad in (None, "0.05", [0.05]):
-        with pytest.raises(ValueError, match="corner must be a real number"):
+        with pytest.raises(ValueError, match="corner must be a number >= 0, got"):
             UnknownInputObserver(corner=bad).fit(models["seed"], DT)
     with pytest.raises(ValueError, match="min_damping"):
         UnknownInputObserver(min_damping=1.0).fit(models["seed"], DT)
