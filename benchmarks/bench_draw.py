@@ -8,9 +8,10 @@ BLAS thread (:func:`studies.runner.one_blas_thread`):
   elsewhere), mean CPU seconds per draw (target 0.10 s).
 * ``draw/breakdown``: the same draws done step by step: replay of the drawn
   pantograph + sensor (``plant.drive.measure``), each estimator's
-  ``estimate``, the oracle twins (``studies.tasks._twin_scores``: each
-  estimator re-designed on the drawn truth, estimated and scored), the
-  scoring of all estimates (``score_draw``), and the
+  ``estimate``, the oracle twins (``studies.tasks._twin_force``: each
+  estimator re-designed on the drawn truth and estimated; none at 0 %, where
+  the twin is the fit itself), the scoring of all estimates and twins
+  (``score_draw``), and the
   engine (the rest of ``run_task``: seeds, the drawn model, rows; total minus
   the parts, so it carries the timing noise).
 * ``scoring``: ms per scored row, the per-estimate path the tasks used before
@@ -91,7 +92,7 @@ def _steps(spec, ctx, ref, acc: dict) -> None:
                        np.random.default_rng(noise_seed), mode=ctx.mode, start=start)
         c1 = clock()
         acc["replay+sensor"] += c1 - c0
-        forces = []
+        forces, twins = [], []
         for label in ctx.labels:
             c0 = clock()
             est = ctx.fits[(case.label, label)].estimator.estimate(data.acc,
@@ -99,11 +100,14 @@ def _steps(spec, ctx, ref, acc: dict) -> None:
             forces.append(np.asarray(est.force, dtype=float))
             acc[f"estimate {label}"] += clock() - c0
             c0 = clock()
-            tasks._twin_scores(data, ctx.fits[(case.label, label)].estimator, panto,
-                               ctx.nominal.static_force)
+            if panto is not ctx.nominal:  # at 0 % the twin is the fit itself (tasks._SAME)
+                twin = tasks._twin_force(data, ctx.fits[(case.label, label)].estimator, panto,
+                                         ctx.nominal.static_force)
+                if twin is not None:
+                    twins.append(twin)
             acc["oracle twins"] += clock() - c0
         c0 = clock()
-        score_draw(data.force, np.vstack(forces), data.dt, window=data.in_window)
+        score_draw(data.force, np.vstack(forces + twins), data.dt, window=data.in_window)
         acc["scoring"] += clock() - c0
         c0 = clock()
         ref.statistics(data.force, data.dt, data.in_window)

@@ -5,7 +5,7 @@ One draw as a robustness study scores it (EN 50318 replay at 250 km/h, the
 before the window): for every registered estimator, the time of the nominal
 row (``estimate`` + its scoring by :func:`estimators.scoring.score_draw`, as
 one row of the draw's batch) and of its twin
-(:func:`studies.tasks._twin_scores`: ``with_model(truth)``, one design, one
+(:func:`studies.tasks._twin_force` and its scoring: ``with_model(truth)``, one design, one
 estimate, three scores), best of ``REPEATS``, and their ratio.
 
 Usage::
@@ -43,7 +43,7 @@ def rows() -> list[dict]:
     from plant.coupled import run as coupled_run
     from plant.drive import measure, window_start_s
     from plant.sensors import Accelerometer
-    from studies.tasks import _checked, _twin_scores
+    from studies.tasks import _checked, _twin_force
 
     nominal, sensor = Pantograph.preset("seed"), Accelerometer()
     rec = coupled_run(Catenary.preset("en50318-2002"), Pantograph.preset("en50318-2mass"),
@@ -58,7 +58,8 @@ def rows() -> list[dict]:
         t_nom = _best(lambda e=est: score_draw(
             data.force, _checked(data, e.estimate(data.acc, f0))[0][None], data.dt,
             window=data.in_window))
-        t_twin = _best(lambda e=est: _twin_scores(data, e, truth, f0))
+        t_twin = _best(lambda e=est: score_draw(
+            data.force, _twin_force(data, e, truth, f0)[None], data.dt, window=data.in_window))
         out.append({"estimator": name, "nominal_s": t_nom, "twin_s": t_twin,
                     "ratio": t_twin / t_nom})
     return out

@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from estimators.scoring import coverage, errors, score_draw, variance_settled_time
+from estimators.scoring import coverage, score_draw, variance_settled_time
 from plant.drive import measure, window_start_s
 from plant.pantograph import Pantograph
 
@@ -270,8 +270,12 @@ def _score_case(out: TaskResult, spec, ctx, case, data, coords, head_err, exampl
             _fail(out, spec, coords, label, exc)
             continue
         seconds = time.perf_counter() - t0  # the estimator's own cost, without its twin
-        twin = _twin_scores(data, fitted.estimator, panto, ctx.nominal.static_force)
-        done.append((label, fitted, est, force, cover | twin, seconds))
+        # at 0 % the truth is the nominal model: the twin is the fitted estimator itself
+        # (with_model(nominal) is bit for bit the fit, a conformance check), so its scores
+        # are the nominal ones and need no second design or estimate
+        twin = (_SAME if panto is ctx.nominal and _redesignable(fitted.estimator)
+                else _twin_force(data, fitted.estimator, panto, ctx.nominal.static_force))
+        done.append((label, fitted, est, force, cover, seconds, twin))
     if done:
         _score_rows(out, spec, case, data, coords, head_err, example, done)
 
@@ -289,8 +293,9 @@ def _score_rows(out: TaskResult, spec, case, data, coords, head_err, example, do
     twin's) plus an equal share of the draw's scoring.
     """
     t0 = time.perf_counter()
-    try:
-        scores = score_draw(data.force, np.vstack([d[3] for d in done]), data.dt,
+    twins = [d[6] for d in done if isinstance(d[6], np.ndarray)]
+    try:  # the twins' forces are scored in the same pass as the nominal ones
+        scores = score_draw(data.force, np.vstack([d[3] for d in done] + twins), data.dt,
                             window=data.in_window)
     except Exception as exc:  # a record the metrics reject fails every row of it
         for label, *_ in done:
@@ -299,8 +304,16 @@ def _score_rows(out: TaskResult, spec, case, data, coords, head_err, example, do
     share = (time.perf_counter() - t0) / len(done)
     truth = {f"truth_{v}": getattr(scores.truth, k) for k, v in _STATS.items()}
     truth["truth_loss_pct"] = scores.truth.loss_of_contact_pct
-    for i, (label, fitted, est, _, extra, seconds) in enumerate(done):
+    next_twin = len(done)
+    for i, (label, fitted, est, _, extra, seconds, twin) in enumerate(done):
         e = scores.errors[i]
+        if twin is _SAME:
+            extra = extra | _twin_columns(e)
+        elif isinstance(twin, np.ndarray):
+            extra = extra | _twin_columns(scores.errors[next_twin])
+            next_twin += 1
+        else:
+            extra = extra | dict.fromkeys(TWIN_COLUMNS, float("nan"))
         row = {col: e[key] for key, col in _ERRORS.items()}
         row["std_err_pct"] = 100.0 * (e["std_ratio"] - 1.0)
         row |= {f"est_{v}": getattr(scores.statistics[i], k) for k, v in _STATS.items()}
@@ -323,21 +336,36 @@ class NonFiniteEstimate(ValueError):
     """An estimator returned NaN or infinite forces or variances."""
 
 
-def _twin_scores(data, estimator, panto: Pantograph, prior: float) -> dict:
-    """The ``*_twin`` columns: the estimator re-designed on the truth, on the same data.
+#: Marks a twin that is the fitted estimator itself (the truth is the nominal model).
+_SAME = object()
 
-    NaN when the twin cannot be built or estimated (a class without
+
+def _redesignable(estimator) -> bool:
+    """Whether the estimator's class has a design step, i.e. a ``with_model`` twin."""
+    from estimators import ForceEstimator
+
+    return type(estimator)._design_on is not ForceEstimator._design_on
+
+
+def _twin_force(data, estimator, panto: Pantograph, prior: float):
+    """The force of the estimator re-designed on the truth, on the same data, or ``None``.
+
+    ``None`` when the twin cannot be built or estimated (a class without
     ``with_model``, a design that fails on the drawn model, non-finite
-    forces): the nominal row still counts.
+    forces): its columns are NaN and the nominal row still counts.
     """
     try:
         force = np.asarray(estimator.with_model(panto).estimate(data.acc, prior).force,
                            dtype=float)
     except Exception:  # a twin that cannot be built is a missing figure, not a failure
-        return dict.fromkeys(TWIN_COLUMNS, float("nan"))
+        return None
     if force.shape != data.force.shape or not np.isfinite(force).all():
-        return dict.fromkeys(TWIN_COLUMNS, float("nan"))
-    e = errors(data.force, force, data.dt, window=data.in_window, bands=())
+        return None
+    return force
+
+
+def _twin_columns(e: dict) -> dict:
+    """The ``*_twin`` columns from the twin's :func:`estimators.scoring.errors`."""
     return {"nrmse_dyn_twin": e["nrmse_dynamic"], "mean_err_N_twin": e["mean_error"],
             "std_err_pct_twin": 100.0 * (e["std_ratio"] - 1.0)}
 
