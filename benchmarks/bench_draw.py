@@ -86,7 +86,8 @@ def _steps(spec, ctx, ref, acc: dict) -> None:
                                               spec.uncertainty_pct, draw)
     panto = tasks.true_pantograph(ctx.nominal, spec.uncertainty_pct, draw, param_seed)
     record = tasks._truth_record(spec, ctx, panto)
-    start = None if ctx.start == "rest" else window_start_s(record) - ctx.start_lead_s
+    start = (None if ctx.start == "rest"
+             else window_start_s(record) - ctx.start_lead_s[spec.speed_kmh])
     for case in ctx.cases:
         data = measure(record, tasks._memo(panto), ctx.sensors[case.label],
                        np.random.default_rng(noise_seed), mode=ctx.mode, start=start)
