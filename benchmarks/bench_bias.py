@@ -48,7 +48,7 @@ CORNER = 0.03  # Hz: the offset bandwidth of the "on" variant
 
 def _variants(name):
     """``[(label, params)]``: "off" (as before this work), "on"; one row without the parameter."""
-    import estimators
+    from pantobench import estimators
 
     cls = estimators.get(name)
     if "bias_corner" not in cls().get_params():
@@ -60,12 +60,12 @@ def rows(speeds=(100.0, 200.0, 300.0), draws=3, names=None):
     """One row per (speed, estimator, variant, case): median dynamic NRMSE over draws."""
     from dataclasses import replace
 
-    import estimators
-    from estimators.scoring import dynamic_nrmse
-    from plant import Catenary, Pantograph
-    from plant.coupled import run
-    from plant.drive import measure, window_start_s
-    from plant.sensors import Accelerometer
+    from pantobench import estimators
+    from pantobench.estimators.scoring import dynamic_nrmse
+    from pantobench.plant import Catenary, Pantograph
+    from pantobench.plant.coupled import run
+    from pantobench.plant.drive import measure, window_start_s
+    from pantobench.plant.sensors import Accelerometer
 
     cat = Catenary.preset("en50318-2002")
     ref = Pantograph.preset("en50318-2mass")
@@ -133,7 +133,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     import pandas as pd
 
-    import estimators
+    from pantobench import estimators
 
     names = estimators.names() if args.estimators == "all" else args.estimators.split(",")
     speeds = [float(v) for v in args.speeds.split(",")]

@@ -21,10 +21,10 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from calibration import ModelUncertainty, identify
-from calibration.identify import parameter_names, parameter_vector
-from plant import Accelerometer, Pantograph
-from plant.rig import RigTest, simulate_rig
+from pantobench.calibration import ModelUncertainty, identify
+from pantobench.calibration.identify import parameter_names, parameter_vector
+from pantobench.plant import Accelerometer, Pantograph
+from pantobench.plant.rig import RigTest, simulate_rig
 
 LENGTHS_S = (30.0, 60.0, 120.0)
 SEEDS = (0, 1, 2)
@@ -56,10 +56,10 @@ def _accuracy(base, sensor) -> list[dict]:
 
 
 def _draw_costs(base, sensor) -> list[dict]:
-    import estimators
-    from studies import estimate as E
-    from studies.estimate_uncertainty import DEFAULT_DRAWS, run_draws
-    from studies.userfiles import Recording
+    from pantobench import estimate as E
+    from pantobench import estimators
+    from pantobench.estimate.uncertainty import DEFAULT_DRAWS, run_draws
+    from pantobench.userfiles import Recording
 
     truth = base.perturbed(0.3, rng=7)
     cal = identify(simulate_rig(truth, sensor=sensor, seed=7), base, sensor)

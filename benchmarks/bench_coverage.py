@@ -38,7 +38,7 @@ PRESETS = ("seed", "benchmark-3mass")
 
 
 def _score(name, record, truth, out, dt, window):
-    from estimators.scoring import coverage, variance_settled_time
+    from pantobench.estimators.scoring import coverage, variance_settled_time
 
     conv = variance_settled_time(out.variance, dt, window)
     after = window & (np.arange(truth.size) * dt >= conv)
@@ -53,10 +53,10 @@ def _score(name, record, truth, out, dt, window):
 
 
 def _in_distribution(names, dt=1e-3):
-    import estimators
-    from estimators.checks.records import RUN_IN, scoring_record
-    from estimators.scoring import window_mask
-    from plant import Pantograph
+    from pantobench import estimators
+    from pantobench.estimators.checks.records import RUN_IN, scoring_record
+    from pantobench.estimators.scoring import window_mask
+    from pantobench.plant import Pantograph
 
     for preset in PRESETS:
         model = Pantograph.preset(preset)
@@ -70,11 +70,11 @@ def _in_distribution(names, dt=1e-3):
 
 
 def _replay(names, speeds, pantograph="seed"):
-    import estimators
-    from plant import Catenary, Pantograph
-    from plant.coupled import run
-    from plant.drive import measure, window_start_s
-    from plant.sensors import Accelerometer
+    from pantobench import estimators
+    from pantobench.plant import Catenary, Pantograph
+    from pantobench.plant.coupled import run
+    from pantobench.plant.drive import measure, window_start_s
+    from pantobench.plant.sensors import Accelerometer
 
     cat, ref = Catenary.preset("en50318-2002"), Pantograph.preset("en50318-2mass")
     model, sensor = Pantograph.preset(pantograph), Accelerometer()
@@ -103,7 +103,7 @@ def rows(names=None, speeds=(250.0, 300.0)) -> list[dict]:
     -------
     list of dict
     """
-    import estimators
+    from pantobench import estimators
 
     names = list(estimators.names() if names is None else names)
     return list(_in_distribution(names)) + list(_replay(names, speeds))

@@ -58,14 +58,14 @@ def _reference():
 
 
 def _context():
-    from studies import config, runner
+    from pantobench.studies import config, runner
 
     cfg = config.with_seed(config.load("robustness"), SEED)
     classes = runner._classes(cfg)
     t0 = time.perf_counter()
     ctx = runner.prepare(cfg, SEED, runner.SerialExecutor(), classes)
     prep = time.perf_counter() - t0
-    from studies.tasks import TaskSpec
+    from pantobench.studies.tasks import TaskSpec
 
     specs = [TaskSpec(f"bench-{s.speed_kmh:g}-{s.uncertainty_pct:g}", s.speed_kmh,
                       s.uncertainty_pct, (0,))
@@ -75,9 +75,9 @@ def _context():
 
 def _steps(spec, ctx, ref, acc: dict) -> None:
     """One draw of ``spec`` step by step, CPU seconds added to ``acc`` per step."""
-    from estimators.scoring import score_draw
-    from plant.drive import measure, window_start_s
-    from studies import tasks
+    from pantobench.estimators.scoring import score_draw
+    from pantobench.plant.drive import measure, window_start_s
+    from pantobench.studies import tasks
 
     clock = time.process_time
     c0 = clock()
@@ -120,7 +120,7 @@ def _steps(spec, ctx, ref, acc: dict) -> None:
 
 
 def _per_draw(rows, ctx, specs) -> None:
-    from studies import runner, tasks
+    from pantobench.studies import runner, tasks
 
     ref = _reference()
     acc = dict.fromkeys(["replay+sensor", *(f"estimate {lab}" for lab in ctx.labels),
@@ -160,7 +160,7 @@ def _timed(fn) -> tuple[float, float]:
 def _threads(rows, ctx, specs) -> None:
     from threadpoolctl import threadpool_limits
 
-    from studies import runner, tasks
+    from pantobench.studies import runner, tasks
 
     n_cpu, n = os.cpu_count() or 1, len(specs)
     with threadpool_limits(limits=n_cpu):

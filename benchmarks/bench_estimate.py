@@ -32,11 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-import estimators
-from estimators.training import synthetic_training
-from plant import Pantograph
-from plant.sensors import Accelerometer
-from studies import estimate as E
+from pantobench import estimate as E
+from pantobench import estimators
+from pantobench.estimators.training import synthetic_training
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 
 DT = 1e-3
 DURATION = 3600.0

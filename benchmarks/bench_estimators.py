@@ -18,9 +18,9 @@ from __future__ import annotations
 import time
 import tracemalloc
 
-import estimators
-from estimators.training import synthetic_training
-from plant import Pantograph
+from pantobench import estimators
+from pantobench.estimators.training import synthetic_training
+from pantobench.plant import Pantograph
 
 DT = 1e-3
 DURATION = 60.0

@@ -57,9 +57,9 @@ STUDY_REPEATS = 25  # a few ms each: more repeats, to find a quiet moment on a b
 
 _FIRST_CALL = """
 import time, numpy as np
-from estimators.akf import AugmentedKalmanFilter
-from plant import Pantograph
-from plant.sensors import Accelerometer
+from pantobench.estimators.akf import AugmentedKalmanFilter
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 est = AugmentedKalmanFilter().fit(Pantograph.preset("seed"), 1e-3, sensor=Accelerometer())
 t1 = time.process_time()
 est.estimate(np.zeros((5000, 2)), 100.0)
@@ -85,13 +85,13 @@ def _first_call() -> tuple[float, float]:
 
 def study_record_rows(row) -> None:
     """The study-record section (module docstring)."""
-    from estimators import _kalman
-    from estimators.akf import AugmentedKalmanFilter
-    from estimators.akf_rts import AugmentedKalmanSmoother
-    from estimators.gplfm import GaussianProcessLatentForce
-    from estimators.training import synthetic_training
-    from plant import Pantograph
-    from plant.sensors import Accelerometer
+    from pantobench.estimators import _kalman
+    from pantobench.estimators.akf import AugmentedKalmanFilter
+    from pantobench.estimators.akf_rts import AugmentedKalmanSmoother
+    from pantobench.estimators.gplfm import GaussianProcessLatentForce
+    from pantobench.estimators.training import synthetic_training
+    from pantobench.plant import Pantograph
+    from pantobench.plant.sensors import Accelerometer
 
     model, sensor = Pantograph.preset(PRESET), Accelerometer()
     rec = synthetic_training(model, DT, seed=SEED, duration=STUDY_SAMPLES * DT, sensor=sensor)
@@ -141,12 +141,12 @@ def study_record_rows(row) -> None:
 
 
 def run() -> list[dict]:
-    from estimators.akf import AugmentedKalmanFilter
-    from estimators.akf_rts import AugmentedKalmanSmoother
-    from estimators.gplfm import GaussianProcessLatentForce
-    from estimators.training import synthetic_training
-    from plant import Pantograph
-    from plant.sensors import Accelerometer
+    from pantobench.estimators.akf import AugmentedKalmanFilter
+    from pantobench.estimators.akf_rts import AugmentedKalmanSmoother
+    from pantobench.estimators.gplfm import GaussianProcessLatentForce
+    from pantobench.estimators.training import synthetic_training
+    from pantobench.plant import Pantograph
+    from pantobench.plant.sensors import Accelerometer
 
     model = Pantograph.preset(PRESET)
     threads = os.environ.get("OPENBLAS_NUM_THREADS", "unset")

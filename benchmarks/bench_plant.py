@@ -26,14 +26,14 @@ import time
 
 import numpy as np
 
-from plant import Pantograph
-from plant.pantograph import _replay_loop
+from pantobench.plant import Pantograph
+from pantobench.plant.pantograph import _replay_loop
 
 _CHILD = r"""
 import json, resource, sys, time
-from plant import Catenary, Pantograph
-from plant.coupled import run
-from plant.modal import cached_modal_data
+from pantobench.plant import Catenary, Pantograph
+from pantobench.plant.coupled import run
+from pantobench.plant.modal import cached_modal_data
 model, speed, kernel = sys.argv[1], float(sys.argv[2]), sys.argv[3]
 cat = Catenary.preset("en50318-2002")
 t_modes = 0.0

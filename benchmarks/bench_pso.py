@@ -27,13 +27,13 @@ import numpy as np
 from scipy.optimize import differential_evolution
 from scipy.signal import place_poles
 
-from estimators._lti import YT_MAXITER, _verify, check_poles
-from estimators.jis import JointInputStateEstimator
-from estimators.luenberger_pso import LuenbergerPSO, poles_from_vector
-from estimators.training import synthetic_training
-from estimators.uio import UnknownInputObserver
-from plant import Pantograph
-from plant.sensors import Accelerometer
+from pantobench.estimators._lti import YT_MAXITER, _verify, check_poles
+from pantobench.estimators.jis import JointInputStateEstimator
+from pantobench.estimators.luenberger_pso import LuenbergerPSO, poles_from_vector
+from pantobench.estimators.training import synthetic_training
+from pantobench.estimators.uio import UnknownInputObserver
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 
 DT = 1e-3
 PRESETS = ("seed", "benchmark-3mass", "en50318-2mass")

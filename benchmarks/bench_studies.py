@@ -73,7 +73,7 @@ def _where_time_goes(rows, out: Path) -> None:
 
     import pandas as pd
 
-    from studies.store import Store
+    from pantobench.studies.store import Store
 
     scores = Store(out).scores()
     con = sqlite3.connect(Store(out).path)
@@ -110,7 +110,7 @@ def _machine_ceiling(rows) -> None:
 
 
 def _scaling(rows) -> None:
-    from studies import config, runner
+    from pantobench.studies import config, runner
 
     # the quick cells with 6 draws in tasks of one: 78 tasks, enough to balance 2 workers
     cfg = config.with_seed(config.replace(config.load("robustness", quick=True), runs=6,
@@ -146,9 +146,9 @@ def _scaling(rows) -> None:
 
 
 def _overhead(rows, ctx) -> None:
-    from studies import runner
-    from studies.store import SCORE_COLUMNS, Store
-    from studies.tasks import TaskResult, TaskSpec
+    from pantobench.studies import runner
+    from pantobench.studies.store import SCORE_COLUMNS, Store
+    from pantobench.studies.tasks import TaskResult, TaskSpec
 
     empty = [TaskSpec(f"empty-{i}", 300.0, 0.0, ()) for i in range(200)]
     ex = runner.DaskExecutor(runner.Backend("local", workers=2))

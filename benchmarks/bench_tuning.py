@@ -46,11 +46,11 @@ NAMES = ("gplfm", "akf", "akf-rts")
 
 def _records(speeds):
     """name -> (acc, force, F0, window mask)."""
-    from estimators.training import band_limited_force
-    from plant import Catenary, Pantograph
-    from plant.coupled import run
-    from plant.drive import measure, window_start_s
-    from plant.sensors import Accelerometer
+    from pantobench.estimators.training import band_limited_force
+    from pantobench.plant import Catenary, Pantograph
+    from pantobench.plant.coupled import run
+    from pantobench.plant.drive import measure, window_start_s
+    from pantobench.plant.sensors import Accelerometer
 
     model, sensor = Pantograph.preset("seed"), Accelerometer()
     dt = sensor.dt
@@ -91,7 +91,7 @@ def _best(fn):
 
 
 def _fitted(model, sensor):
-    import estimators
+    from pantobench import estimators
 
     return {(name, t): estimators.get(name)(tuning=t).fit(model, sensor.dt, sensor=sensor)
             for name in NAMES for t in ("training", "record")}
@@ -99,7 +99,7 @@ def _fitted(model, sensor):
 
 def _accuracy(records, fitted, dt):
     """One dict per (estimator, record): both NRMSEs, the record-tuned values, warnings."""
-    from estimators.scoring import dynamic_nrmse
+    from pantobench.estimators.scoring import dynamic_nrmse
 
     for name in NAMES:
         for key, (acc, force, f0, win) in records.items():
@@ -144,7 +144,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--speeds", default="50,150,300", help="km/h, comma-separated")
     args = parser.parse_args(argv)
-    from estimators import gplfm
+    from pantobench.estimators import gplfm
 
     records, model, sensor = _records([float(v) for v in args.speeds.split(",")])
     fitted = _fitted(model, sensor)

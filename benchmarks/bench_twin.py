@@ -37,13 +37,13 @@ def _best(fn) -> float:
 
 def rows() -> list[dict]:
     """Per estimator: nominal row time, twin time (s) and the twin's share."""
-    import estimators
-    from estimators.scoring import score_draw
-    from plant import Catenary, Pantograph
-    from plant.coupled import run as coupled_run
-    from plant.drive import measure, window_start_s
-    from plant.sensors import Accelerometer
-    from studies.tasks import _checked, _twin_force
+    from pantobench import estimators
+    from pantobench.estimators.scoring import score_draw
+    from pantobench.plant import Catenary, Pantograph
+    from pantobench.plant.coupled import run as coupled_run
+    from pantobench.plant.drive import measure, window_start_s
+    from pantobench.plant.sensors import Accelerometer
+    from pantobench.studies.tasks import _checked, _twin_force
 
     nominal, sensor = Pantograph.preset("seed"), Accelerometer()
     rec = coupled_run(Catenary.preset("en50318-2002"), Pantograph.preset("en50318-2mass"),

@@ -115,7 +115,7 @@ def _markdown(rows: list[dict], modules: list[str], wall: float, load: tuple) ->
 
 def main(argv: list[str]) -> int:
     """Run the selected (default: all) benchmark modules; print and write the results."""
-    from plant._io import atomic_write
+    from pantobench.plant.io import atomic_write
 
     wanted = set(argv)
     rows: list[dict] = []

@@ -31,12 +31,12 @@ NOISE_SEED = 20261215
 
 
 def _rows(speeds, names, pantograph):
-    import estimators
-    from estimators.scoring import convergence_time, dynamic_nrmse, errors
-    from plant import Catenary, Pantograph
-    from plant.coupled import run
-    from plant.drive import measure, window_start_s
-    from plant.sensors import Accelerometer
+    from pantobench import estimators
+    from pantobench.estimators.scoring import convergence_time, dynamic_nrmse, errors
+    from pantobench.plant import Catenary, Pantograph
+    from pantobench.plant.coupled import run
+    from pantobench.plant.drive import measure, window_start_s
+    from pantobench.plant.sensors import Accelerometer
 
     cat = Catenary.preset("en50318-2002")
     ref = Pantograph.preset("en50318-2mass")
@@ -74,7 +74,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     import pandas as pd
 
-    import estimators
+    from pantobench import estimators
 
     names = estimators.names() if args.estimators == "all" else args.estimators.split(",")
     speeds = [float(v) for v in args.speeds.split(",")]

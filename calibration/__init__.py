@@ -14,7 +14,7 @@ the CLI (``pantobench calibrate``) and ``pantobench estimate`` import it.
 * :mod:`calibration.page` — the self-contained HTML page of a calibration.
 """
 
-from .identify import Calibration, identify
-from .uncertainty import ModelUncertainty
+from pantobench.calibration.identify import Calibration, identify
+from pantobench.calibration.uncertainty import ModelUncertainty
 
 __all__ = ["Calibration", "ModelUncertainty", "identify"]

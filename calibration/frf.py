@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plant.validate import InputError
+from pantobench.plant.validate import InputError
 
 #: Lines per moving window of the pooled noise covariance (odd).
 POOL_LINES = 21

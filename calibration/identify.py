@@ -44,12 +44,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from plant import Accelerometer, Pantograph
-from plant.rig import LoadCell, RigRecord
-from plant.validate import InputError
-
-from .frf import MeasuredFRF, measured_frf
-from .model import chain_frf, filters
+from pantobench.calibration.frf import MeasuredFRF, measured_frf
+from pantobench.calibration.model import chain_frf, filters
+from pantobench.plant import Accelerometer, Pantograph
+from pantobench.plant.rig import LoadCell, RigRecord
+from pantobench.plant.validate import InputError
 
 #: A relative standard deviation above this marks a parameter (or direction) poorly identified.
 POOR_REL_STD = 0.10

@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from plant import Accelerometer, Pantograph
-from plant.rig import LoadCell
+from pantobench.plant import Accelerometer, Pantograph
+from pantobench.plant.rig import LoadCell
 
 
 def butterworth(order: int, cutoff_hz: float, f_hz: np.ndarray) -> np.ndarray:

@@ -30,10 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plant import Pantograph
-from plant.validate import InputError
-
-from .identify import parameter_names, parameter_vector, with_parameters
+from pantobench.calibration.identify import parameter_names, parameter_vector, with_parameters
+from pantobench.plant import Pantograph
+from pantobench.plant.validate import InputError
 
 _GROUPS = ("masses", "stiffness", "damping")
 _TOLERANCE_KEYS = tuple(f"{g}_{kind}" for g in _GROUPS for kind in ("rel", "std"))

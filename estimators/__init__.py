@@ -5,8 +5,8 @@
 estimators does not load the suite.
 """
 
-from .base import Estimate, ForceEstimator, NotFittedError, TrainingData
-from .registry import PluginError, available, get, names, register, source
+from pantobench.estimators.base import Estimate, ForceEstimator, NotFittedError, TrainingData
+from pantobench.estimators.registry import PluginError, available, get, names, register, source
 
 __all__ = [
     "Estimate", "ForceEstimator", "NotFittedError", "PluginError", "TrainingData",
@@ -16,7 +16,7 @@ __all__ = [
 
 def __getattr__(name: str):
     if name == "check_estimator":
-        from .checks import check_estimator
+        from pantobench.estimators.checks import check_estimator
 
         return check_estimator
     raise AttributeError(f"module 'estimators' has no attribute {name!r}")

@@ -26,7 +26,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
-from plant.validate import InputError
+from pantobench.plant.validate import InputError
 
 #: String forms a constraint list may hold.
 STRING_FORMS = ("boolean", "array-like")

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._lti import lti_simulate
+from pantobench.estimators._lti import lti_simulate
 
 #: Relative tolerance of the Jordan-chain checks.
 CHAIN_RTOL = 1e-8

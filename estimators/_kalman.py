@@ -65,17 +65,17 @@ Numerics
 
 from __future__ import annotations
 
-from . import _kalman_filter, _kalman_reference, _kalman_smoother
-from ._kalman_design import KalmanDesign, stationary_covariance, van_loan
-from ._kalman_reference import filterpy_filter, filterpy_smoother
-from ._kalman_riccati import (
+from pantobench.estimators import _kalman_filter, _kalman_reference, _kalman_smoother
+from pantobench.estimators._kalman_design import KalmanDesign, stationary_covariance, van_loan
+from pantobench.estimators._kalman_reference import filterpy_filter, filterpy_smoother
+from pantobench.estimators._kalman_riccati import (
     DETECTABILITY_TOL,
     _dare,
     _dare_doubling,
     _dare_residual,
     pbh_measures,
 )
-from ._lti import lti_simulate
+from pantobench.estimators._lti import lti_simulate
 
 __all__ = [
     "DETECTABILITY_TOL", "KalmanDesign", "SteadyStateKalman",

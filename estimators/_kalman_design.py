@@ -27,7 +27,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
-from ._kalman_riccati import DETECTABILITY_TOL, _dare, _dare_residual, _sym, pbh_measures
+from pantobench.estimators._kalman_riccati import (
+    DETECTABILITY_TOL,
+    _dare,
+    _dare_residual,
+    _sym,
+    pbh_measures,
+)
 
 
 def van_loan(a, g, qc, dt: float) -> tuple[np.ndarray, np.ndarray]:

@@ -49,8 +49,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import linalg
 
-from ._kalman_design import KalmanDesign
-from ._lti import lti_simulate, mat_rows
+from pantobench.estimators._kalman_design import KalmanDesign
+from pantobench.estimators._lti import lti_simulate, mat_rows
 
 
 def _scaled(ss: KalmanDesign, z, x0):
@@ -261,7 +261,7 @@ def kernel_setup(ss: KalmanDesign) -> dict | None:
     """
     if "_kernel_cache" in vars(ss):
         return vars(ss)["_kernel_cache"]
-    from . import _kalman_kernels as kk
+    from pantobench.estimators import _kalman_kernels as kk
 
     setup = None
     basis = kk.real_modal(ss.A_w)
@@ -304,7 +304,7 @@ def _kernel_filter(ss: KalmanDesign, setup, z, x0w, index, columns):
     modes, 6 of 15 on ``seed`` with the sensor), one whitened measurement
     row at a time.
     """
-    from . import _kalman_kernels as kk
+    from pantobench.estimators import _kalman_kernels as kk
 
     st = setup
     tt = ss.T[columns]

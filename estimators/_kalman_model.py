@@ -69,11 +69,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
-from plant import Pantograph
-from plant.sensors import Accelerometer
-
-from ._kalman_design import stationary_covariance, van_loan
-from ._sensor import front_end_ss, noise_variance, sensor_chain
+from pantobench.estimators._kalman_design import stationary_covariance, van_loan
+from pantobench.estimators._sensor import front_end_ss, noise_variance, sensor_chain
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 
 #: Noise floor on each anti-alias filter input, as a fraction of the channel's
 #: measurement-noise std at the filter output (see the module docstring).

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._kalman_design import KalmanDesign
+from pantobench.estimators._kalman_design import KalmanDesign
 
 
 def reference(ss: KalmanDesign, z, x0=None, p0=None, *, smoother: bool = True):

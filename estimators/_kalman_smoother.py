@@ -39,9 +39,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._kalman_design import KalmanDesign
-from ._kalman_filter import _scaled, prior_information, steady_filter_w
-from ._lti import lti_simulate, mat_rows
+from pantobench.estimators._kalman_design import KalmanDesign
+from pantobench.estimators._kalman_filter import _scaled, prior_information, steady_filter_w
+from pantobench.estimators._lti import lti_simulate, mat_rows
 
 
 def steady_smooth_w(ss: KalmanDesign, xw, method: str = "auto") -> np.ndarray:
@@ -100,7 +100,7 @@ def _kernel_smooth(ss: KalmanDesign, setup, z, x0w, index, columns):
     ``c' D_k Σ D_k' c`` follow, with every power of ``A`` a free response in
     the modal basis that drops the modes decayed below round-off.
     """
-    from . import _kalman_kernels as kk
+    from pantobench.estimators import _kalman_kernels as kk
 
     st = setup
     v, vinv, d, o = st["v"], st["vinv"], st["d"], st["o"]
@@ -172,7 +172,7 @@ def smooth(ss: KalmanDesign, z, x0=None, *, index: int | None = None,
     variance : ndarray, shape (T,) or None
         Smoothed variance of state ``index``.
     """
-    from ._kalman_filter import _kernel_basis, _lti_method
+    from pantobench.estimators._kalman_filter import _kernel_basis, _lti_method
 
     columns = np.arange(ss.dim) if columns is None else np.asarray(columns, dtype=int)
     setup = _kernel_basis(ss, method)

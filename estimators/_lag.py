@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from plant.sensors import Accelerometer
+from pantobench.plant.sensors import Accelerometer
 
 
 def lead_alpha(sensor: Accelerometer | None, dt: float) -> float:

@@ -28,9 +28,8 @@ from scipy import linalg, signal
 from scipy.optimize import linear_sum_assignment
 from scipy.signal import lfilter
 
-from plant import Pantograph
-
-from ._yt import place_poles_yt
+from pantobench.estimators._yt import place_poles_yt
+from pantobench.plant import Pantograph
 
 #: Tits–Yang robustness iterations per placement (control.place uses 30).
 YT_MAXITER = 2

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plant import validate as check
+from pantobench.plant import validate as check
 
 #: Constriction factor of Clerc & Kennedy (2002) for phi = 4.1.
 CHI = 0.7298437881283576

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from plant.sensors import Accelerometer
+from pantobench.plant.sensors import Accelerometer
 
 #: Fallback white-noise std (m/s²) an estimator assumes without a sensor.
 DEFAULT_NOISE_RMS = 0.05

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg, optimize
 
-from plant.validate import InputError
+from pantobench.plant.validate import InputError
 
 #: Values of ``tuning`` that are strings.
 MODES = ("training", "record")

@@ -254,7 +254,7 @@ def place_poles_yt(a, b, poles, maxiter: int = 30, rtol: float = 1e-3,
     u, r_full = _qr_q(b, with_r=True)
     u0, u1, z = u[:, :rank_b], u[:, rank_b:], r_full[:rank_b, :]
     if compiled and a.dtype == np.float64 and b.dtype == np.float64:
-        from ._yt_kernel import yt_gain
+        from pantobench.estimators._yt_kernel import yt_gain
 
         order = _update_order(int(np.isreal(poles).sum()), len(poles))
         others = np.array([[k for k in range(n) if k not in (i, j)] for i, j in order])

@@ -202,15 +202,20 @@ from numbers import Real
 
 import numpy as np
 
-from plant import Pantograph
-from plant import validate as check
-from plant.sensors import Accelerometer
-
-from . import _kalman, _tuning
-from ._constraints import POSITIVE, Interval, Options
-from ._kalman_model import AugmentedModel, augmented_model, channel_variance
-from ._sensor import DEFAULT_NOISE_RMS
-from .base import Estimate, ForceEstimator, NotFittedError, TrainingData, check_accelerations
+from pantobench.estimators import _kalman, _tuning
+from pantobench.estimators._constraints import POSITIVE, Interval, Options
+from pantobench.estimators._kalman_model import AugmentedModel, augmented_model, channel_variance
+from pantobench.estimators._sensor import DEFAULT_NOISE_RMS
+from pantobench.estimators.base import (
+    Estimate,
+    ForceEstimator,
+    NotFittedError,
+    TrainingData,
+    check_accelerations,
+)
+from pantobench.plant import Pantograph
+from pantobench.plant import validate as check
+from pantobench.plant.sensors import Accelerometer
 
 __all__ = ["AugmentedKalmanFilter", "AugmentedModel", "random_walk_model",
            "likelihood_model", "DUMMY_FORCE", "PRIOR_FORCE_STD", "METHODS"]

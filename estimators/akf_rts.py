@@ -98,8 +98,8 @@ records of 4-5 s the dynamic NRMSE rises from 0.004 / 0.002 at rest to
 
 from __future__ import annotations
 
-from ._kalman_model import BIAS_CORNER
-from .akf import METHODS, AugmentedKalmanFilter
+from pantobench.estimators._kalman_model import BIAS_CORNER
+from pantobench.estimators.akf import METHODS, AugmentedKalmanFilter
 
 #: ``tuning="record"``: leading segment tuned on (s); offline, so longer than
 #: ``akf``'s (the cost is bounded by the evaluation cap and this length).

@@ -39,12 +39,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plant import Pantograph
-from plant import validate as check
-from plant.sensors import Accelerometer
-
-from . import _constraints
-from ._constraints import Interval, Options  # noqa: F401  (declarations of subclasses)
+from pantobench.estimators import _constraints
+from pantobench.estimators._constraints import Interval, Options  # noqa: F401  (declarations of subclasses)
+from pantobench.plant import Pantograph
+from pantobench.plant import validate as check
+from pantobench.plant.sensors import Accelerometer
 
 #: Capability tags and their meaning; every estimator class overrides some.
 TAG_DEFAULTS: dict[str, object] = {

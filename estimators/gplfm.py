@@ -193,15 +193,20 @@ from numbers import Real
 import numpy as np
 from scipy import optimize
 
-from plant import Pantograph
-from plant import validate as check
-from plant.sensors import Accelerometer
-
-from . import _kalman, _tuning
-from ._constraints import POSITIVE, SEED, Interval, Options
-from ._kalman_model import BIAS_CORNER, AugmentedModel, augmented_model
-from .akf import DUMMY_FORCE, METHODS
-from .base import Estimate, ForceEstimator, NotFittedError, TrainingData, check_accelerations
+from pantobench.estimators import _kalman, _tuning
+from pantobench.estimators._constraints import POSITIVE, SEED, Interval, Options
+from pantobench.estimators._kalman_model import BIAS_CORNER, AugmentedModel, augmented_model
+from pantobench.estimators.akf import DUMMY_FORCE, METHODS
+from pantobench.estimators.base import (
+    Estimate,
+    ForceEstimator,
+    NotFittedError,
+    TrainingData,
+    check_accelerations,
+)
+from pantobench.plant import Pantograph
+from pantobench.plant import validate as check
+from pantobench.plant.sensors import Accelerometer
 
 #: Seed of the synthetic training record used when ``fit`` gets no training data.
 TRAINING_SEED = 2019
@@ -446,7 +451,7 @@ class GaussianProcessLatentForce(ForceEstimator):
         self.log_likelihood_ = float("nan")
         if fixed_l is None or fixed_s is None:
             if training is None:
-                from .training import synthetic_training
+                from pantobench.estimators.training import synthetic_training
 
                 training = synthetic_training(model, dt, seed=int(self.training_seed),
                                               sensor=sensor)

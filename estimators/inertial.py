@@ -129,12 +129,11 @@ from numbers import Integral
 import numpy as np
 from scipy import signal
 
-from plant import Pantograph
-from plant import validate as check
-from plant.sensors import Accelerometer
-
-from ._constraints import POSITIVE, Interval
-from .base import Estimate, ForceEstimator, TrainingData
+from pantobench.estimators._constraints import POSITIVE, Interval
+from pantobench.estimators.base import Estimate, ForceEstimator, TrainingData
+from pantobench.plant import Pantograph
+from pantobench.plant import validate as check
+from pantobench.plant.sensors import Accelerometer
 
 
 class InertialCorrection(ForceEstimator):

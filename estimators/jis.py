@@ -136,12 +136,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from plant import Pantograph
-from plant import validate as check
-from plant.sensors import Accelerometer
-
-from ._constraints import NON_NEGATIVE, POSITIVE
-from ._decoupling import (
+from pantobench.estimators._constraints import NON_NEGATIVE, POSITIVE
+from pantobench.estimators._decoupling import (
     BUTTERWORTH_DAMPING,
     decoupled_system,
     forgetting_factor,
@@ -152,10 +148,13 @@ from ._decoupling import (
     startup_correction,
     startup_responses,
 )
-from ._lag import compensate, lead_alpha
-from ._lti import LinearFilter, zoh
-from ._sensor import noise_variance
-from .base import Estimate, ForceEstimator, TrainingData
+from pantobench.estimators._lag import compensate, lead_alpha
+from pantobench.estimators._lti import LinearFilter, zoh
+from pantobench.estimators._sensor import noise_variance
+from pantobench.estimators.base import Estimate, ForceEstimator, TrainingData
+from pantobench.plant import Pantograph
+from pantobench.plant import validate as check
+from pantobench.plant.sensors import Accelerometer
 
 __all__ = ["JointInputStateEstimator", "gdm_steady_state", "decoupled_riccati"]
 

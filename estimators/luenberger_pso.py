@@ -195,16 +195,22 @@ from numbers import Integral
 
 import numpy as np
 
-from plant import Pantograph
-from plant import validate as check
-from plant.sensors import Accelerometer
-
-from . import _pso
-from ._constraints import NON_NEGATIVE, SEED, Interval
-from ._lag import compensate, lead_alpha
-from ._lti import MAX_COND, LinearFilter, check_poles, foh_weights, force_readout, place_observer
-from .base import Estimate, ForceEstimator, TrainingData
-from .training import synthetic_training
+from pantobench.estimators import _pso
+from pantobench.estimators._constraints import NON_NEGATIVE, SEED, Interval
+from pantobench.estimators._lag import compensate, lead_alpha
+from pantobench.estimators._lti import (
+    MAX_COND,
+    LinearFilter,
+    check_poles,
+    foh_weights,
+    force_readout,
+    place_observer,
+)
+from pantobench.estimators.base import Estimate, ForceEstimator, TrainingData
+from pantobench.estimators.training import synthetic_training
+from pantobench.plant import Pantograph
+from pantobench.plant import validate as check
+from pantobench.plant.sensors import Accelerometer
 
 #: Clip applied to the parameter vector before mapping it to poles.
 THETA_CLIP = 30.0
@@ -312,7 +318,9 @@ class TrainingCost:
         ndarray, shape (len(gains),)
             Dynamic RMSE (N) of each; ``inf`` where the estimate is not finite.
         """
-        from ._observer_kernel import batch_costs  # numba import deferred to the first fit
+        from pantobench.estimators._observer_kernel import (
+            batch_costs,  # numba import deferred to the first fit
+        )
 
         out = np.empty(len(gains))
         forms, where = [], []

@@ -18,20 +18,19 @@ import importlib
 import warnings
 from importlib.metadata import entry_points
 
-from plant.validate import InputError, choice
-
-from .base import ForceEstimator
+from pantobench.estimators.base import ForceEstimator
+from pantobench.plant.validate import InputError, choice
 
 ENTRY_POINT_GROUP = "pantobench.estimators"
 
 _BUILTIN: dict[str, str] = {
-    "luenberger-pso": "estimators.luenberger_pso:LuenbergerPSO",
-    "akf": "estimators.akf:AugmentedKalmanFilter",
-    "akf-rts": "estimators.akf_rts:AugmentedKalmanSmoother",
-    "gplfm": "estimators.gplfm:GaussianProcessLatentForce",
-    "uio": "estimators.uio:UnknownInputObserver",
-    "jis": "estimators.jis:JointInputStateEstimator",
-    "inertial": "estimators.inertial:InertialCorrection",
+    "luenberger-pso": "pantobench.estimators.luenberger_pso:LuenbergerPSO",
+    "akf": "pantobench.estimators.akf:AugmentedKalmanFilter",
+    "akf-rts": "pantobench.estimators.akf_rts:AugmentedKalmanSmoother",
+    "gplfm": "pantobench.estimators.gplfm:GaussianProcessLatentForce",
+    "uio": "pantobench.estimators.uio:UnknownInputObserver",
+    "jis": "pantobench.estimators.jis:JointInputStateEstimator",
+    "inertial": "pantobench.estimators.inertial:InertialCorrection",
 }
 
 _RUNTIME: dict[str, type] = {}

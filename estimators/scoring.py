@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plant.statistics import (
+from pantobench.plant.statistics import (
     DEFAULT_BANDS,
     DEFAULT_CUTOFF_HZ,
     FILTER_ORDER,

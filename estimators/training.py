@@ -22,10 +22,9 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from plant import Pantograph
-from plant.sensors import Accelerometer
-
-from .base import TrainingData
+from pantobench.estimators.base import TrainingData
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 
 #: Default run time before a training record starts (s): three time constants of
 #: the slowest pantograph mode of the presets (the overdamped EN 50318 frame,

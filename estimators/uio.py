@@ -159,12 +159,8 @@ from numbers import Real
 
 import numpy as np
 
-from plant import Pantograph
-from plant import validate as check
-from plant.sensors import Accelerometer
-
-from ._constraints import NON_NEGATIVE, POSITIVE, Interval
-from ._decoupling import (
+from pantobench.estimators._constraints import NON_NEGATIVE, POSITIVE, Interval
+from pantobench.estimators._decoupling import (
     BUTTERWORTH_DAMPING,
     decoupled_system,
     forgetting_factor,
@@ -176,9 +172,18 @@ from ._decoupling import (
     startup_correction,
     startup_responses,
 )
-from ._lag import compensate, lead_alpha
-from ._lti import POLE_RTOL, LinearFilter, force_readout, place_observer, pole_mismatch
-from .base import Estimate, ForceEstimator, TrainingData
+from pantobench.estimators._lag import compensate, lead_alpha
+from pantobench.estimators._lti import (
+    POLE_RTOL,
+    LinearFilter,
+    force_readout,
+    place_observer,
+    pole_mismatch,
+)
+from pantobench.estimators.base import Estimate, ForceEstimator, TrainingData
+from pantobench.plant import Pantograph
+from pantobench.plant import validate as check
+from pantobench.plant.sensors import Accelerometer
 
 __all__ = ["UnknownInputObserver"]
 

@@ -22,8 +22,8 @@ cycles; ``tests/test_plant_structure.py`` checks it):
 * ``validate`` (input checks for every layer, ``InputError``), ``_io`` (atomic writes).
 """
 
-from .catenary import Catenary, Wire
-from .pantograph import Pantograph, preset_names
-from .sensors import Accelerometer, SensorRecord
+from pantobench.plant.catenary import Catenary, Wire
+from pantobench.plant.pantograph import Pantograph, preset_names
+from pantobench.plant.sensors import Accelerometer, SensorRecord
 
 __all__ = ["Accelerometer", "Catenary", "Pantograph", "SensorRecord", "Wire", "preset_names"]

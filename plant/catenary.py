@@ -45,10 +45,10 @@ from functools import cached_property
 
 import numpy as np
 
-from . import validate as check
-from .mesh import Mesh
-from .statics import GRAVITY, StaticState
-from .validate import InputError
+from pantobench.plant import validate as check
+from pantobench.plant.mesh import Mesh
+from pantobench.plant.statics import GRAVITY, StaticState
+from pantobench.plant.validate import InputError
 
 # re-exported: the FE model moved to plant/mesh.py, plant/beam.py and plant/statics.py
 __all__ = ["GRAVITY", "PRESETS", "Catenary", "Mesh", "StaticState", "Wire"]

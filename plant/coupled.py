@@ -26,15 +26,15 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from . import validate as check
-from .catenary import Catenary
-from .fe import FESolver
-from .modal import ModalSolver
-from .newmark import BETA, GAMMA, MAX_DT, Newmark
-from .pantograph import Pantograph
-from .record import RunRecord
-from .solver import CatenarySolver, locate, locate_all
-from .validate import InputError
+from pantobench.plant import validate as check
+from pantobench.plant.catenary import Catenary
+from pantobench.plant.fe import FESolver
+from pantobench.plant.modal import ModalSolver
+from pantobench.plant.newmark import BETA, GAMMA, MAX_DT, Newmark
+from pantobench.plant.pantograph import Pantograph
+from pantobench.plant.record import RunRecord
+from pantobench.plant.solver import CatenarySolver, locate, locate_all
+from pantobench.plant.validate import InputError
 
 # re-exported: other layers and older code import these from here
 __all__ = ["BETA", "GAMMA", "MAX_DT", "CatenarySolver", "FESolver", "ModalSolver", "Newmark",

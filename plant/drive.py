@@ -16,13 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import validate as check
-from .catenary import Catenary
-from .coupled import run
-from .pantograph import Pantograph
-from .record import RunRecord
-from .sensors import Accelerometer
-from .validate import InputError
+from pantobench.plant import validate as check
+from pantobench.plant.catenary import Catenary
+from pantobench.plant.coupled import run
+from pantobench.plant.pantograph import Pantograph
+from pantobench.plant.record import RunRecord
+from pantobench.plant.sensors import Accelerometer
+from pantobench.plant.validate import InputError
 
 
 @dataclass(frozen=True)

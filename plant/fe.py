@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from .newmark import Newmark
-from .solver import CatenarySolver
+from pantobench.plant.newmark import Newmark
+from pantobench.plant.solver import CatenarySolver
 
 
 class FESolver(CatenarySolver):

@@ -16,8 +16,8 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
-from .beam import beam_element
-from .statics import StaticState, static_state
+from pantobench.plant.beam import beam_element
+from pantobench.plant.statics import StaticState, static_state
 
 
 class Mesh:

@@ -25,10 +25,10 @@ import numpy as np
 import scipy.linalg as sl
 import scipy.sparse as sp
 
-from ._io import atomic_write
-from .catenary import Catenary
-from .newmark import GAMMA, Newmark
-from .solver import CatenarySolver
+from pantobench.plant.catenary import Catenary
+from pantobench.plant.io import atomic_write
+from pantobench.plant.newmark import GAMMA, Newmark
+from pantobench.plant.solver import CatenarySolver
 
 _CACHE_VERSION = 2
 _MODE_FIELDS = ("n_spans", "span", "droppers", "contact_wire", "messenger", "dropper_stiffness",
@@ -442,7 +442,9 @@ class ModalSolver(CatenarySolver):
             ``acc`` (n_steps, N), ``uplift`` (n_steps, n_supports) and
             ``slack`` (n_steps, n_droppers) arrays, filled in place.
         """
-        from ._modal_kernel import modal_loop  # numba import deferred to the first run
+        from pantobench.plant._modal_kernel import (
+            modal_loop,  # numba import deferred to the first run
+        )
 
         nm = self.nm
         e, idx, w = self.mesh.cw_elements(xs)

@@ -29,8 +29,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from . import validate as check
-from .validate import InputError
+from pantobench.plant import validate as check
+from pantobench.plant.validate import InputError
 
 # name -> (masses, stiffness, damping, static uplift F0, note); bottom (frame) first.
 _PRESETS: dict[str, tuple[tuple, tuple, tuple, float, str]] = {
@@ -344,7 +344,9 @@ class Pantograph:
         checks it against that loop to 1e-9) and needs no modal change of basis
         that an overdamped or repeated mode could make ill-conditioned.
         """
-        from ._replay_kernel import foh_states  # numba import deferred to the first replay
+        from pantobench.plant._replay_kernel import (
+            foh_states,  # numba import deferred to the first replay
+        )
 
         p, phi, g0, g1, c, d = self._replay_setup(dt, force)
         x = np.empty((p.size, phi.shape[0]))

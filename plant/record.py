@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import atomic_write
-from .validate import InputError
+from pantobench.plant.io import atomic_write
+from pantobench.plant.validate import InputError
 
 
 @dataclass(frozen=True)

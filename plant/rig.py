@@ -47,10 +47,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import validate as check
-from .pantograph import Pantograph
-from .sensors import Accelerometer
-from .validate import InputError
+from pantobench.plant import validate as check
+from pantobench.plant.pantograph import Pantograph
+from pantobench.plant.sensors import Accelerometer
+from pantobench.plant.validate import InputError
 
 #: Excitation kinds of :class:`RigTest`.
 KINDS = ("random", "sweep")
@@ -252,7 +252,7 @@ class RigRecord:
         """
         import pandas as pd
 
-        from ._io import atomic_write
+        from pantobench.plant.io import atomic_write
 
         path = Path(path)
         cols = dict(zip(COLUMNS, (self.t, self.acc[:, 0], self.acc[:, 1], self.force,
@@ -348,7 +348,7 @@ def _replay(pantograph: Pantograph, dt: float, dyn: np.ndarray) -> np.ndarray:
 
 
 def _foh_states(phi, g0, g1, p):
-    from ._rig_kernel import foh_states
+    from pantobench.plant._rig_kernel import foh_states
 
     return foh_states(np.ascontiguousarray(phi), np.ascontiguousarray(g0),
                       np.ascontiguousarray(g1), np.ascontiguousarray(p, dtype=float))

@@ -59,8 +59,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from . import validate as check
-from .validate import InputError
+from pantobench.plant import validate as check
+from pantobench.plant.validate import InputError
 
 #: Default anti-alias cutoff as a fraction of the sample rate (half the Nyquist rate).
 AA_CUTOFF_FRACTION = 0.25

@@ -16,8 +16,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .beam import beam_element
-from .validate import InputError
+from pantobench.plant.beam import beam_element
+from pantobench.plant.validate import InputError
 
 #: Standard gravity (m/s²) used for wire and clamp weights.
 GRAVITY = 9.81

@@ -47,7 +47,7 @@ from functools import lru_cache
 import numpy as np
 from scipy import signal
 
-from . import validate as check
+from pantobench.plant import validate as check
 
 #: EN 50317/50367 evaluation band upper limit (Hz).
 DEFAULT_CUTOFF_HZ = 20.0

@@ -17,11 +17,11 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from ._io import atomic_write
-from .catenary import Catenary
-from .coupled import run
-from .pantograph import Pantograph
-from .statistics import statistics
+from pantobench.plant.catenary import Catenary
+from pantobench.plant.coupled import run
+from pantobench.plant.io import atomic_write
+from pantobench.plant.pantograph import Pantograph
+from pantobench.plant.statistics import statistics
 
 #: quantity -> (unit, label); order of the printed table.
 QUANTITIES: dict[str, tuple[str, str]] = {

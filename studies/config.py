@@ -56,7 +56,7 @@ import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
-from plant.validate import InputError
+from pantobench.plant.validate import InputError
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 KINDS = ("speeds", "robustness", "sensors")
@@ -135,13 +135,13 @@ class SensorCase:
 
     def real_sensor(self):
         """The measuring :class:`plant.sensors.Accelerometer`."""
-        from plant.sensors import Accelerometer
+        from pantobench.plant.sensors import Accelerometer
 
         return Accelerometer(**{k: _thaw(v) for k, v in self.real})
 
     def declared_sensor(self):
         """The sensor estimators are fitted for, or ``None`` when not told."""
-        from plant.sensors import Accelerometer
+        from pantobench.plant.sensors import Accelerometer
 
         return Accelerometer(**{k: _thaw(v) for k, v in self.declared}) if self.told else None
 
@@ -318,7 +318,7 @@ def run_in_s(catenary, pantograph, speed_kmh: float, dt: float) -> float:
     -------
     float
     """
-    from plant.coupled import _default_window, default_x_start
+    from pantobench.plant.coupled import _default_window, default_x_start
 
     v = speed_kmh / 3.6
     w0 = _default_window(catenary)[0]
@@ -348,9 +348,8 @@ def start_leads(cfg: StudyConfig) -> tuple[tuple, tuple]:
     """
     if cfg.start == "rest":
         return (), ()
-    from plant import Catenary
-
-    from .userfiles import resolve_pantograph
+    from pantobench.plant import Catenary
+    from pantobench.userfiles import resolve_pantograph
 
     cat = Catenary.preset(cfg.catenary)
     source = resolve_pantograph(cfg.pantograph if cfg.mode == "coupled"
@@ -395,7 +394,7 @@ def _read(path: Path) -> dict:
 
 
 def _choice(what: str, value, options) -> str:
-    from plant.validate import choice
+    from pantobench.plant.validate import choice
 
     if not isinstance(value, str):
         raise InputError(f"{what} must be a string, got {value!r}")
@@ -461,7 +460,7 @@ def _seed(value) -> int | None:
 
 def _resolve_path(value, base: Path):
     """A file path relative to the config file's folder (a preset name unchanged)."""
-    from .userfiles import _is_path
+    from pantobench.userfiles import _is_path
 
     if not isinstance(value, str) or not _is_path(value):
         return value
@@ -470,11 +469,11 @@ def _resolve_path(value, base: Path):
 
 
 def _plant(plant: dict, cases: tuple, base: Path) -> dict:
-    from plant import Catenary
-    from plant.catenary import PRESETS
+    from pantobench.plant import Catenary
+    from pantobench.plant.catenary import PRESETS
 
     _choice("catenary preset", plant["catenary"], list(PRESETS))
-    from .userfiles import resolve_pantograph
+    from pantobench.userfiles import resolve_pantograph
 
     for key in ("source_pantograph", "pantograph"):  # a preset name or a pantograph TOML
         plant[key] = _resolve_path(plant[key], base)
@@ -522,7 +521,7 @@ def _scenario(sc: dict) -> dict:
 
 def _sensor_fields(table, where: str, base: dict) -> dict:
     """Accelerometer fields: ``base`` updated by ``table``, validated by building one."""
-    from plant.sensors import Accelerometer
+    from pantobench.plant.sensors import Accelerometer
 
     _keys(table, {f.name for f in fields(Accelerometer)}, where)
     merged = {f.name: getattr(Accelerometer(), f.name) for f in fields(Accelerometer)}
@@ -571,7 +570,7 @@ def _cases(raw, sensor: dict, told_default) -> tuple:
 
 
 def _estimators(raw, keep: list[str] | None) -> tuple:
-    import estimators
+    from pantobench import estimators
 
     if raw is None:  # every estimator that loads; a broken plugin is warned about, left out
         raw = list(estimators.available())
@@ -596,7 +595,7 @@ def _estimators(raw, keep: list[str] | None) -> tuple:
 
 
 def _estimator(i: int, item) -> EstimatorSpec:
-    import estimators
+    from pantobench import estimators
 
     if isinstance(item, str):
         item = {"name": item}

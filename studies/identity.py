@@ -123,7 +123,7 @@ def input_files(cfg) -> dict:
     dict
         One entry per field that names a file.
     """
-    from .userfiles import _is_path
+    from pantobench.userfiles import _is_path
 
     out = {}
     for key in ("pantograph", "source_pantograph"):

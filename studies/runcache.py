@@ -29,8 +29,8 @@ from dataclasses import asdict
 from functools import lru_cache
 from pathlib import Path
 
-from plant.coupled import run
-from plant.record import RunRecord
+from pantobench.plant.coupled import run
+from pantobench.plant.record import RunRecord
 
 
 def cache_dir(kind: str = "runs") -> Path:
@@ -42,7 +42,7 @@ def cache_dir(kind: str = "runs") -> Path:
 @lru_cache(maxsize=1)
 def code_version() -> str:
     """Hash of the plant package's source files (names and contents)."""
-    import plant
+    from pantobench import plant
 
     h = hashlib.sha256()
     for path in sorted(Path(plant.__file__).parent.glob("*.py")):
@@ -134,7 +134,7 @@ def fit_key(cls, params: dict, model, dt: float, sensor) -> str | None:
     -------
     str or None
     """
-    import estimators
+    from pantobench import estimators
 
     try:
         own = Path(inspect.getsourcefile(cls))
@@ -154,7 +154,7 @@ def fit_key(cls, params: dict, model, dt: float, sensor) -> str | None:
 
 
 def _is_runtime(cls) -> bool:
-    from estimators import registry
+    from pantobench.estimators import registry
 
     return any(c is cls for c in registry._RUNTIME.values())
 
@@ -186,7 +186,7 @@ def cached_fit(cls, params: dict, model, dt: float, sensor):
             pass
     est = cls(**params).fit(model, dt, sensor=sensor)
     if path is not None:
-        from plant._io import atomic_write
+        from pantobench.plant.io import atomic_write
 
         atomic_write(path, lambda fh: pickle.dump(est, fh, protocol=pickle.HIGHEST_PROTOCOL))
     return est, False

@@ -25,12 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
-from plant.validate import InputError
-
-from . import config as _config
-from . import identity as _identity
-from .store import Store
-from .tasks import Context, Fitted, TaskSpec, run_task
+from pantobench.plant.validate import InputError
+from pantobench.studies import config as _config
+from pantobench.studies import identity as _identity
+from pantobench.studies.store import Store
+from pantobench.studies.tasks import Context, Fitted, TaskSpec, run_task
 
 #: Seconds to wait for a Dask scheduler before giving up.
 CONNECT_TIMEOUT_S = 5.0
@@ -266,7 +265,7 @@ class FitSpec:
 
 
 def _fit(spec: FitSpec, nominal) -> Fitted:
-    from .runcache import cached_fit
+    from pantobench.studies.runcache import cached_fit
 
     tags = spec.cls.all_tags()
     params = {k: _config._thaw(v) for k, v in spec.params}
@@ -339,7 +338,7 @@ def _versions() -> dict:
 
 
 def _estimator_meta(cfg, classes) -> list[dict]:
-    import estimators
+    from pantobench import estimators
 
     rows = []
     for e in cfg.estimators:
@@ -367,7 +366,7 @@ def _start_text(cfg) -> str:
 
 def initial_meta(cfg, classes, argv, entropy: int) -> dict:
     """The store's metadata before any task ran."""
-    from .userfiles import resolve_pantograph
+    from pantobench.userfiles import resolve_pantograph
 
     sensor = dict(cfg.default_sensor)
     ident = _identity.identity(cfg, classes)
@@ -388,13 +387,13 @@ def initial_meta(cfg, classes, argv, entropy: int) -> dict:
 
 # ---------------------------------------------------------------------- run
 def _classes(cfg) -> dict:
-    import estimators
+    from pantobench import estimators
 
     return {e.label: estimators.get(e.name) for e in cfg.estimators}
 
 
 def _runtime_classes(cfg, classes) -> dict:
-    import estimators
+    from pantobench import estimators
 
     return {e.name: classes[e.label] for e in cfg.estimators
             if estimators.source(e.name) == "runtime"}
@@ -474,10 +473,9 @@ def move_aside(out_dir: Path) -> Path | None:
 
 def prepare(cfg, entropy: int, ex, classes, progress=None) -> Context:
     """Coupled runs and fits, shared by every task."""
-    from plant import Catenary
-
-    from .runcache import cached_run
-    from .userfiles import resolve_pantograph
+    from pantobench.plant import Catenary
+    from pantobench.studies.runcache import cached_run
+    from pantobench.userfiles import resolve_pantograph
 
     cat = Catenary.preset(cfg.catenary)
     nominal = resolve_pantograph(cfg.pantograph)
@@ -596,8 +594,8 @@ def _named_examples(cfg, store: Store, entropy: int, ex, classes) -> None:
     so re-running it reproduces the stored scores; only the series are kept
     (:meth:`studies.store.Store.write_examples`). Draws already kept are skipped.
     """
-    from .report.tables import headline_case
-    from .verdict import named_draws
+    from pantobench.reporting.study.tables import headline_case
+    from pantobench.studies.verdict import named_draws
 
     scores = store.scores()
     if scores.empty:
@@ -629,7 +627,7 @@ def _cell_states(store: Store, cells, limit: dict, entropy: int, margin: float) 
     Only the draws of the rounds so far (index <= ``limit[cell]``) enter, so a
     resumed run takes the decisions an uninterrupted one took.
     """
-    from . import verdict
+    from pantobench.studies import verdict
 
     scores = store.scores()
     out = {}
@@ -727,6 +725,6 @@ def _finish(store: Store, cfg, out_dir: Path, t0: float, skipped: int, ran: int)
 
 def export(out_dir: Path, store: Store) -> dict:
     """The CSVs and the HTML report from the store (:func:`studies.report.export`)."""
-    from .report import export as report_export
+    from pantobench.reporting.study import export as report_export
 
     return report_export(Path(out_dir), store)

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from plant.validate import InputError
+from pantobench.plant.validate import InputError
 
 FILENAME = "study.sqlite"
 
@@ -193,7 +193,7 @@ class Store:
         plant.validate.InputError
             One line saying what changed (:func:`studies.identity.describe_change`).
         """
-        from .identity import describe_change, identity_hash
+        from pantobench.studies.identity import describe_change, identity_hash
 
         stored = self.meta()
         if stored.get("config_hash") != identity_hash(identity):

@@ -42,9 +42,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from estimators.scoring import coverage, score_draw, variance_settled_time
-from plant.drive import measure, window_start_s
-from plant.pantograph import Pantograph
+from pantobench.estimators.scoring import coverage, score_draw, variance_settled_time
+from pantobench.plant.drive import measure, window_start_s
+from pantobench.plant.pantograph import Pantograph
 
 #: Score-column names of the keys of :func:`estimators.scoring.errors`.
 _ERRORS = {"nrmse_dynamic": "nrmse_dyn", "nrmse": "nrmse", "rmse": "rmse_N",
@@ -206,7 +206,7 @@ def _memo(p: Pantograph) -> Pantograph:
 def _truth_record(spec: TaskSpec, ctx: Context, panto: Pantograph):
     record = ctx.records[spec.speed_kmh]
     if ctx.mode == "coupled" and panto is not ctx.nominal:
-        from plant.coupled import run
+        from pantobench.plant.coupled import run
 
         record = run(ctx.catenary, panto, spec.speed_kmh, model=ctx.model, dt=record.dt)
     return record
@@ -342,7 +342,7 @@ _SAME = object()
 
 def _redesignable(estimator) -> bool:
     """Whether the estimator's class has a design step, i.e. a ``with_model`` twin."""
-    from estimators import ForceEstimator
+    from pantobench.estimators import ForceEstimator
 
     return type(estimator)._design_on is not ForceEstimator._design_on
 

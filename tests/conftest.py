@@ -18,7 +18,7 @@ import contextlib
 
 import pytest
 
-from estimators import registry as _registry
+from pantobench.estimators import registry as _registry
 
 #: A pantograph TOML with the ``seed`` preset's numbers (``{name}``, ``{static_force}``).
 SEED_PANTOGRAPH_TOML = """

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from estimators.scoring import DEFAULT_BANDS, Statistics
+from pantobench.estimators.scoring import DEFAULT_BANDS, Statistics
 
 
 def _filtfilt(sos, x, f_low, dt):

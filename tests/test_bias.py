@@ -6,15 +6,15 @@ import numpy as np
 import pytest
 from scipy import signal
 
-import estimators
-from estimators._kalman import SteadyStateKalman, pbh_measures
-from estimators._kalman_model import offset_walk
-from estimators._sensor import front_end_ss, sensor_chain
-from estimators.akf import random_walk_model
-from estimators.training import synthetic_training
-from plant import Pantograph
-from plant.sensors import Accelerometer
-from plant.validate import InputError
+from pantobench import estimators
+from pantobench.estimators._kalman import SteadyStateKalman, pbh_measures
+from pantobench.estimators._kalman_model import offset_walk
+from pantobench.estimators._sensor import front_end_ss, sensor_chain
+from pantobench.estimators.akf import random_walk_model
+from pantobench.estimators.training import synthetic_training
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
+from pantobench.plant.validate import InputError
 
 IEPE = Accelerometer(ac_order=1, ac_corner_hz=0.3)
 
@@ -68,7 +68,7 @@ def test_ac_coupling_bad_input_is_one_line(kw, match):
 
 
 def test_sensor_toml_reads_the_ac_coupling(tmp_path):
-    from studies.userfiles import load_sensor
+    from pantobench.userfiles import load_sensor
 
     path = tmp_path / "iepe.toml"
     path.write_text('rate_hz = 1000\nnoise_rms = 0.05\n[antialias]\ntype = "butterworth"\n'

@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from calibration import ModelUncertainty, identify
-from calibration.frf import measured_frf
-from calibration.identify import parameter_names, parameter_vector
-from calibration.model import chain_frf, response
-from calibration.uncertainty import pantograph_toml
-from plant import Accelerometer, Pantograph
-from plant.rig import LoadCell, RigTest, simulate_rig
-from plant.validate import InputError
+from pantobench.calibration import ModelUncertainty, identify
+from pantobench.calibration.frf import measured_frf
+from pantobench.calibration.identify import parameter_names, parameter_vector
+from pantobench.calibration.model import chain_frf, response
+from pantobench.calibration.uncertainty import pantograph_toml
+from pantobench.plant import Accelerometer, Pantograph
+from pantobench.plant.rig import LoadCell, RigTest, simulate_rig
+from pantobench.plant.validate import InputError
 
 SENSOR = Accelerometer()
 
@@ -116,8 +116,8 @@ def test_zero_parameter_cannot_be_uncertain():
 
 
 def test_written_toml_reads_back_with_its_covariance(tmp_path):
-    from studies.estimate_uncertainty import load_uncertainty
-    from studies.userfiles import load_pantograph
+    from pantobench.estimate.uncertainty import load_uncertainty
+    from pantobench.userfiles import load_pantograph
 
     cal, _, _ = _zscores("seed", 3, duration_s=30.0)
     unc = ModelUncertainty(cal.pantograph, cal.names, cal.log_cov)
@@ -134,7 +134,7 @@ def test_calibration_never_imports_studies():
     import ast
     from pathlib import Path
 
-    import calibration
+    from pantobench import calibration
 
     for path in Path(calibration.__file__).parent.glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):

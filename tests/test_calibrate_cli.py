@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from studies.cli import main
+from pantobench.cli import main
 
 
 @pytest.fixture(scope="module")
@@ -17,7 +17,7 @@ def rig(tmp_path_factory):
 
 
 def test_simulate_rig_then_calibrate_writes_a_usable_toml(rig, capsys):
-    from studies.userfiles import load_pantograph
+    from pantobench.userfiles import load_pantograph
 
     out = rig / "cal"
     assert main(["calibrate", str(rig / "rig.npz"), "--pantograph", "seed",
@@ -35,7 +35,7 @@ def test_simulate_rig_then_calibrate_writes_a_usable_toml(rig, capsys):
 
 
 def test_csv_rig_file_needs_period_and_load_cell(rig, tmp_path, capsys):
-    from plant.rig import load_rig_record
+    from pantobench.plant.rig import load_rig_record
 
     csv = load_rig_record(rig / "rig.npz").save(tmp_path / "rig.csv")
     out = tmp_path / "cal"
@@ -65,9 +65,9 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, monkeypatch, 
 
 
 def test_estimate_with_uncertainty_reports_intervals(rig, tmp_path):
-    from plant import Accelerometer
-    from plant.rig import RigTest, simulate_rig
-    from studies.userfiles import load_pantograph
+    from pantobench.plant import Accelerometer
+    from pantobench.plant.rig import RigTest, simulate_rig
+    from pantobench.userfiles import load_pantograph
 
     cal_dir = rig / "cal2"
     assert main(["calibrate", str(rig / "rig.npz"), "--pantograph", "seed",

@@ -10,10 +10,10 @@ its suspension and within 5 % on the other masses and stiffnesses.
 import numpy as np
 import pytest
 
-from calibration import identify
-from calibration.identify import parameter_names, parameter_vector
-from plant import Accelerometer, Pantograph
-from plant.rig import simulate_rig
+from pantobench.calibration import identify
+from pantobench.calibration.identify import parameter_names, parameter_vector
+from pantobench.plant import Accelerometer, Pantograph
+from pantobench.plant.rig import simulate_rig
 
 pytestmark = pytest.mark.slow
 

@@ -7,11 +7,11 @@ import pytest
 import scipy.linalg as sl
 import scipy.sparse as sp
 
-from plant import Catenary, Wire
-from plant.beam import beam_element
-from plant.fe import FESolver
-from plant.newmark import Newmark
-from plant.statics import GRAVITY
+from pantobench.plant import Catenary, Wire
+from pantobench.plant.beam import beam_element
+from pantobench.plant.fe import FESolver
+from pantobench.plant.newmark import Newmark
+from pantobench.plant.statics import GRAVITY
 
 
 def wire_eigs(length, n_el, wire, lumped=False):
@@ -155,7 +155,7 @@ def test_undamped_newmark_conserves_energy():
 
 def test_lumped_modal_frequencies_agree_with_consistent_fe():
     """Two discretisations of the same catenary: first 40 frequencies within 0.3 %."""
-    from plant.modal import cached_modal_data
+    from pantobench.plant.modal import cached_modal_data
 
     cat = Catenary.preset("en50318-2002")
     omega = cached_modal_data(cat, 80.0)["omega"]  # the modal model's own (cached) modes

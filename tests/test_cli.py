@@ -5,14 +5,14 @@ from __future__ import annotations
 
 import pytest
 
-import estimators
-from plant import preset_names
-from plant.catenary import PRESETS
-from studies import cli, config
+from pantobench import cli, estimators
+from pantobench.plant import preset_names
+from pantobench.plant.catenary import PRESETS
+from pantobench.studies import config
 
 
 def test_input_error_is_one_line_exit_2(capsys, monkeypatch):
-    from plant.validate import InputError
+    from pantobench.plant.validate import InputError
 
     def bad(args):
         raise InputError("the value is wrong\nsecond line never shown")

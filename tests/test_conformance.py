@@ -20,10 +20,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import estimators
-from estimators import checks
-from estimators.base import Estimate, TrainingData
-from estimators.checks import (
+from pantobench import estimators
+from pantobench.estimators import checks
+from pantobench.estimators.base import Estimate, TrainingData
+from pantobench.estimators.checks import (
     CHECK_NAMES,
     Harness,
     check_estimator,
@@ -31,9 +31,9 @@ from estimators.checks import (
     parametrize_with_checks,
     run_checks,
 )
-from estimators.inertial import InertialCorrection
-from estimators.training import synthetic_training
-from plant import Pantograph
+from pantobench.estimators.inertial import InertialCorrection
+from pantobench.estimators.training import synthetic_training
+from pantobench.plant import Pantograph
 
 PLUGIN_DIR = Path(__file__).resolve().parent / "plugin_example"
 
@@ -137,7 +137,7 @@ def test_scoring_seed_is_not_a_default_training_seed():
 
 
 def test_training_spy_sees_every_import_style_and_restores_them():
-    from estimators import luenberger_pso, training
+    from pantobench.estimators import luenberger_pso, training
 
     original = training.synthetic_training
     model = Pantograph.preset("en50318-2mass")
@@ -158,8 +158,8 @@ def test_training_spy_sees_every_import_style_and_restores_them():
 
 def test_spy_records_the_builtin_training_seeds():
     """luenberger-pso and gplfm train on their own records, never the scoring seed."""
-    from estimators.gplfm import TRAINING_SEED, GaussianProcessLatentForce
-    from estimators.luenberger_pso import LuenbergerPSO, derived_seed
+    from pantobench.estimators.gplfm import TRAINING_SEED, GaussianProcessLatentForce
+    from pantobench.estimators.luenberger_pso import LuenbergerPSO, derived_seed
 
     model = Pantograph.preset("en50318-2mass")
     for est, expected in ((LuenbergerPSO(n_particles=2, n_iter=1),
@@ -239,7 +239,7 @@ def test_readme_example_passes_check_estimator(monkeypatch):
 
 def test_with_model_default_raises_and_engine_gets_nan(plugin_class):
     """Without a _design_on step: NotImplementedError naming the class, after the fit check."""
-    from estimators import NotFittedError
+    from pantobench.estimators import NotFittedError
 
     model = Pantograph.preset("seed")
     with pytest.raises(NotFittedError):

@@ -5,12 +5,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from plant import Accelerometer, Catenary, Pantograph
-from plant.coupled import run
-from plant.drive import measure
-from plant.record import RunRecord
-from plant.statistics import statistics
-from plant.validation import QUANTITIES, Case, case_values
+from pantobench.plant import Accelerometer, Catenary, Pantograph
+from pantobench.plant.coupled import run
+from pantobench.plant.drive import measure
+from pantobench.plant.record import RunRecord
+from pantobench.plant.statistics import statistics
+from pantobench.plant.validation import QUANTITIES, Case, case_values
 
 CAT = Catenary.preset("en50318-2002")
 PAN = Pantograph.preset("en50318-2mass")
@@ -130,7 +130,7 @@ def test_bad_run_arguments(kw, match):
 def test_validate_cli_json(tmp_path, capsys):
     import json
 
-    from studies.cli import main
+    from pantobench.cli import main
 
     out = tmp_path / "v.json"
     assert main(["validate", "en50318", "--speed", "250", "--json", str(out)]) == 0
@@ -146,7 +146,7 @@ def test_validate_cli_json(tmp_path, capsys):
     ["simulate", "--speed", "200", "--out", "x.txt"], ["validate", "en50318", "--model", "x"],
 ])
 def test_cli_bad_input_exit_2(argv, capsys):
-    from studies.cli import main
+    from pantobench.cli import main
 
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -156,7 +156,7 @@ def test_cli_bad_input_exit_2(argv, capsys):
 def test_simulate_cli_writes_record_and_sensor_files(tmp_path, capsys):
     import pandas as pd
 
-    from studies.cli import main
+    from pantobench.cli import main
 
     rec_path, sens_path = tmp_path / "run.npz", tmp_path / "acc.csv"
     argv = ["simulate", "--speed", "250", "--pantograph", "seed", "--mode", "replay",
@@ -177,7 +177,7 @@ def test_mode_cache_key_ignores_docstrings_and_comments_not_code(monkeypatch):
     (no minute-long recomputation); a change to their code alters it."""
     import inspect
 
-    from plant import modal
+    from pantobench.plant import modal
 
     src = 'def f(x):\n    """Doc."""\n    return x + 1  # note\n'
     fp = modal._code_fingerprint(src)

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 from scipy.linalg import cholesky, expm, solve_continuous_lyapunov
 
-from estimators.gplfm import GaussianProcessLatentForce, matern_state_space
-from estimators.scoring import coverage, variance_settled_time
-from plant import Pantograph
+from pantobench.estimators.gplfm import GaussianProcessLatentForce, matern_state_space
+from pantobench.estimators.scoring import coverage, variance_settled_time
+from pantobench.plant import Pantograph
 
 
 def test_settled_time_of_a_decaying_variance_and_of_a_constant_one():

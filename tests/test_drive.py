@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from plant import Accelerometer, Catenary, Pantograph
-from plant.coupled import run
-from plant.drive import measure, simulate, window_start_s
+from pantobench.plant import Accelerometer, Catenary, Pantograph
+from pantobench.plant.coupled import run
+from pantobench.plant.drive import measure, simulate, window_start_s
 
 CAT = Catenary.preset("en50318-2002")
 PAN = Pantograph.preset("en50318-2mass")

@@ -10,14 +10,14 @@ import pandas as pd
 import pytest
 from conftest import pantograph_text, sensor_text
 
-import estimators
-from estimators.scoring import statistics
-from estimators.training import synthetic_training
-from plant import Pantograph
-from plant.sensors import Accelerometer
-from plant.validate import InputError
-from studies import estimate as E
-from studies import estimate_report as R
+from pantobench import estimate as E
+from pantobench import estimators
+from pantobench.estimators.scoring import statistics
+from pantobench.estimators.training import synthetic_training
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
+from pantobench.plant.validate import InputError
+from pantobench.reporting import estimate_page as R
 
 FAST = "akf,inertial"  # estimators cheap to fit; akf gives a variance, inertial none
 

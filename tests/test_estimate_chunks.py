@@ -14,16 +14,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import estimators
-from estimators.training import synthetic_training
-from plant import Pantograph
-from plant.sensors import Accelerometer
-from studies.estimate import (
+from pantobench import estimators
+from pantobench.estimate import (
     DEFAULT_OFFLINE_OVERLAP_S,
     DEFAULT_OVERLAP_S,
     _bounds,
     estimate_chunked,
 )
+from pantobench.estimators.training import synthetic_training
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 
 DT = 1e-3
 FORCE_TOL_N = 0.25

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from estimators.training import synthetic_training
-from plant import Pantograph
-from plant.sensors import Accelerometer
-from studies.cli import main
+from pantobench.cli import main
+from pantobench.estimators.training import synthetic_training
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 
 
 def _record(path):

@@ -19,13 +19,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from estimators.akf import AugmentedKalmanFilter
-from estimators.base import Estimate
-from estimators.training import synthetic_training
-from plant import Pantograph
-from plant.sensors import Accelerometer
-from studies import estimate as E
-from studies.cli import main
+from pantobench import estimate as E
+from pantobench.cli import main
+from pantobench.estimators.akf import AugmentedKalmanFilter
+from pantobench.estimators.base import Estimate
+from pantobench.estimators.training import synthetic_training
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 
 
 @pytest.fixture(scope="module")

@@ -20,13 +20,13 @@ import pandas as pd
 import pytest
 from conftest import sensor_text
 
-import estimators
-from estimators.scoring import statistics
-from plant import Catenary, Pantograph
-from plant.drive import simulate
-from plant.sensors import Accelerometer
-from studies import estimate as E
-from studies.cli import _save_sensor
+from pantobench import estimate as E
+from pantobench import estimators
+from pantobench.cli import _save_sensor
+from pantobench.estimators.scoring import statistics
+from pantobench.plant import Catenary, Pantograph
+from pantobench.plant.drive import simulate
+from pantobench.plant.sensors import Accelerometer
 
 STD_RTOL = 0.2
 MEAN_TOL_N = 3.0

@@ -6,7 +6,7 @@ import stat
 
 import pytest
 
-from plant._io import atomic_write
+from pantobench.plant.io import atomic_write
 
 
 @pytest.fixture
@@ -52,8 +52,8 @@ def test_failed_write_keeps_old_file_and_leaves_no_temporary(tmp_path, umask):
 
 def test_record_written_by_the_cli_is_readable_by_others(tmp_path, umask):
     """The complaint: ``pantobench simulate --out run.csv`` gave a 0600 file."""
-    from plant import Catenary, Pantograph
-    from plant.coupled import run
+    from pantobench.plant import Catenary, Pantograph
+    from pantobench.plant.coupled import run
 
     rec = run(Catenary.preset("en50318-2002"), Pantograph.preset("en50318-2mass"), 250,
               x_start=120.0, x_end=200.0, window=(150.0, 190.0))

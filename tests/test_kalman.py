@@ -24,13 +24,17 @@ import numpy as np
 import pytest
 from scipy import integrate, linalg
 
-from estimators import _kalman
-from estimators.akf import AugmentedKalmanFilter, random_walk_model
-from estimators.akf_rts import AugmentedKalmanSmoother
-from estimators.gplfm import TRAINING_SEED, GaussianProcessLatentForce, latent_force_model
-from estimators.scoring import dynamic_nrmse as _scored_nrmse
-from estimators.training import synthetic_training
-from plant import Pantograph
+from pantobench.estimators import _kalman
+from pantobench.estimators.akf import AugmentedKalmanFilter, random_walk_model
+from pantobench.estimators.akf_rts import AugmentedKalmanSmoother
+from pantobench.estimators.gplfm import (
+    TRAINING_SEED,
+    GaussianProcessLatentForce,
+    latent_force_model,
+)
+from pantobench.estimators.scoring import dynamic_nrmse as _scored_nrmse
+from pantobench.estimators.training import synthetic_training
+from pantobench.plant import Pantograph
 
 DT = 1e-3
 PRESETS = ("seed", "benchmark-3mass", "en50318-2mass")

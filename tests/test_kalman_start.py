@@ -29,14 +29,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from estimators import _kalman
-from estimators.akf import AugmentedKalmanFilter
-from estimators.akf_rts import AugmentedKalmanSmoother
-from estimators.gplfm import GaussianProcessLatentForce, latent_force_model
-from estimators.scoring import dynamic_nrmse
-from estimators.training import synthetic_training
-from plant import Pantograph
-from plant.sensors import Accelerometer
+from pantobench.estimators import _kalman
+from pantobench.estimators.akf import AugmentedKalmanFilter
+from pantobench.estimators.akf_rts import AugmentedKalmanSmoother
+from pantobench.estimators.gplfm import GaussianProcessLatentForce, latent_force_model
+from pantobench.estimators.scoring import dynamic_nrmse
+from pantobench.estimators.training import synthetic_training
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 
 DT = 1e-3
 SCORE_SEED = 101  # not a tuning seed (0, 1, 2), not gplfm's 2019, not the conformance seed
@@ -172,7 +172,7 @@ def test_told_the_sensor_the_smoother_undoes_its_lag(sensor):
 def test_modal_and_blocked_prior_corrections_agree(preset, sensor):
     """The two implementations of the filter's prior correction (eigenbasis with
     the decayed modes dropped, and plain batched algebra) give the same numbers."""
-    from estimators import _kalman_filter as kf
+    from pantobench.estimators import _kalman_filter as kf
 
     model = Pantograph.preset(preset)
     est = AugmentedKalmanFilter().fit(model, DT, sensor=sensor)
@@ -253,8 +253,8 @@ def test_kernel_and_numpy_paths_equal_filterpy(name, sensor):
 def test_kernel_columns_and_fallback(sensor, monkeypatch):
     """``columns`` picks states (the same numbers); with an ill-conditioned modal basis
     ``auto`` falls back to the numpy path and ``kernel`` refuses."""
-    from estimators import _kalman_filter as kf
-    from estimators import _kalman_kernels as kk
+    from pantobench.estimators import _kalman_filter as kf
+    from pantobench.estimators import _kalman_kernels as kk
 
     est, z = _designs(sensor)["akf-rts"]
     ss, i = est.kalman_, est.augmented_.force_index
@@ -278,8 +278,8 @@ def test_kernel_columns_and_fallback(sensor, monkeypatch):
 def test_compiled_kernel_is_its_python_source(sensor):
     """The numba-compiled forward loop and the same function run as plain Python agree
     (to round-off: the compiler may fuse multiply-adds)."""
-    from estimators import _kalman_filter as kf
-    from estimators import _kalman_kernels as kk
+    from pantobench.estimators import _kalman_filter as kf
+    from pantobench.estimators import _kalman_kernels as kk
 
     est, z = _designs(sensor)["akf"]
     ss, i = est.kalman_, est.augmented_.force_index
@@ -302,7 +302,7 @@ def test_kernels_on_a_small_generic_model():
     modes all decay within the record (so every mode is dropped from the free
     responses before the end), filter and smoother from a wide prior and a prior mean
     equal filterpy's, on that record and on records of one and two samples."""
-    from estimators import _kalman_filter as kf
+    from pantobench.estimators import _kalman_filter as kf
 
     rng = np.random.default_rng(5)
     a = np.array([[0.0, 1.0, 0.0, 0.0], [-40.0, -1.5, 5.0, 0.0],

@@ -5,8 +5,8 @@ import itertools
 import numpy as np
 import pytest
 
-from plant._modal_kernel import _solve_local as solve_compiled
-from plant.coupled import _solve_local as solve_python
+from pantobench.plant._modal_kernel import _solve_local as solve_compiled
+from pantobench.plant.coupled import _solve_local as solve_python
 
 
 def _problem(rng, n_drop=3):

@@ -29,16 +29,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from estimators import luenberger_pso as lp
-from estimators import registry
-from estimators._decoupling import decoupled_system, marginal_chain
-from estimators._lti import zoh
-from estimators.checks import spy_training
-from estimators.jis import JointInputStateEstimator
-from estimators.luenberger_pso import LuenbergerPSO
-from estimators.training import synthetic_training
-from estimators.uio import UnknownInputObserver
-from plant import Pantograph
+from pantobench.estimators import luenberger_pso as lp
+from pantobench.estimators import registry
+from pantobench.estimators._decoupling import decoupled_system, marginal_chain
+from pantobench.estimators._lti import zoh
+from pantobench.estimators.checks import spy_training
+from pantobench.estimators.jis import JointInputStateEstimator
+from pantobench.estimators.luenberger_pso import LuenbergerPSO
+from pantobench.estimators.training import synthetic_training
+from pantobench.estimators.uio import UnknownInputObserver
+from pantobench.plant import Pantograph
 
 PRESETS = ["seed", "benchmark-3mass", "en50318-2mass"]
 DT = 1e-3
@@ -321,7 +321,7 @@ def test_sampled_model_keeps_one_zero_at_one(models, name):
 @pytest.mark.parametrize("name", PRESETS)
 def test_marginal_pair_isolated_at_coarse_sample_times(models, name):
     """The sampled pair (1 and 1 - O(dt²)) is found at 2, 5 and 10 ms, with its chain."""
-    from estimators._decoupling import ISOLATION_RATIO
+    from pantobench.estimators._decoupling import ISOLATION_RATIO
 
     model = models[name]
     a, b, c, d = model.matrices()
@@ -440,8 +440,8 @@ def test_jis_riccati_start_equals_plain_recursion(models, jis_fitted):
     """fit starts the GDM recursion at the decoupled DARE; from P⁻ = 0 it lands on the same."""
     from scipy.linalg import expm
 
-    from estimators import jis
-    from estimators._decoupling import kalman_split, leak_target
+    from pantobench.estimators import jis
+    from pantobench.estimators._decoupling import kalman_split, leak_target
 
     model, est = models["en50318-2mass"], jis_fitted["en50318-2mass"]
     a, b, c, d = model.matrices()
@@ -470,8 +470,8 @@ def test_jis_process_noise_changes_gain(models):
 
 
 def test_jis_noise_parameter_is_acc_noise_std_as_in_the_kalman_estimators(models):
-    from estimators.akf import AugmentedKalmanFilter
-    from estimators.gplfm import GaussianProcessLatentForce
+    from pantobench.estimators.akf import AugmentedKalmanFilter
+    from pantobench.estimators.gplfm import GaussianProcessLatentForce
 
     for cls in (JointInputStateEstimator, AugmentedKalmanFilter):
         assert cls().get_params()["acc_noise_std"] is None  # None: the sensor's data sheet

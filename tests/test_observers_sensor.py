@@ -11,15 +11,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from estimators._decoupling import startup_correction, startup_responses
-from estimators._lag import compensate, lead_alpha, residual
-from estimators.inertial import InertialCorrection
-from estimators.jis import JointInputStateEstimator
-from estimators.luenberger_pso import LuenbergerPSO
-from estimators.training import synthetic_training
-from estimators.uio import UnknownInputObserver
-from plant import Pantograph
-from plant.sensors import Accelerometer
+from pantobench.estimators._decoupling import startup_correction, startup_responses
+from pantobench.estimators._lag import compensate, lead_alpha, residual
+from pantobench.estimators.inertial import InertialCorrection
+from pantobench.estimators.jis import JointInputStateEstimator
+from pantobench.estimators.luenberger_pso import LuenbergerPSO
+from pantobench.estimators.training import synthetic_training
+from pantobench.estimators.uio import UnknownInputObserver
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 
 DT = 1e-3
 PRESETS = ["seed", "benchmark-3mass", "en50318-2mass"]
@@ -95,7 +95,7 @@ def test_startup_correction_is_causal_and_length_independent():
     est = UnknownInputObserver().fit(Pantograph.preset("seed"), DT)
     from scipy.linalg import expm
 
-    from estimators._lti import force_readout
+    from pantobench.estimators._lti import force_readout
 
     f, _ = est.system_
     h, _ = force_readout(est.model_)

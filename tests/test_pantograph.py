@@ -4,8 +4,8 @@ import control
 import numpy as np
 import pytest
 
-from plant import Pantograph
-from plant.pantograph import _replay_loop
+from pantobench.plant import Pantograph
+from pantobench.plant.pantograph import _replay_loop
 
 
 def seed_equations(m, k, c):

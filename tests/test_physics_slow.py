@@ -3,10 +3,10 @@ convergence under mesh refinement and mode count."""
 
 import pytest
 
-from plant import Catenary, Pantograph
-from plant.coupled import run
-from plant.statistics import statistics
-from plant.validation import Case, case_values
+from pantobench.plant import Catenary, Pantograph
+from pantobench.plant.coupled import run
+from pantobench.plant.statistics import statistics
+from pantobench.plant.validation import Case, case_values
 
 pytestmark = pytest.mark.slow
 

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-import plant
-from plant.coupled import _time_loop
-from plant.fe import FESolver
-from plant.modal import ModalSolver
-from plant.solver import CatenarySolver
+from pantobench import plant
+from pantobench.plant.coupled import _time_loop
+from pantobench.plant.fe import FESolver
+from pantobench.plant.modal import ModalSolver
+from pantobench.plant.solver import CatenarySolver
 
 PLANT = Path(plant.__file__).parent
 MODULES = sorted(p.stem for p in PLANT.glob("*.py"))
@@ -117,9 +117,9 @@ def test_solver_interface_names_what_the_time_loop_calls():
 
 
 def test_modal_solver_refuses_calls_out_of_order():
-    from plant import Catenary
-    from plant.newmark import Newmark
-    from plant.solver import locate
+    from pantobench.plant import Catenary
+    from pantobench.plant.newmark import Newmark
+    from pantobench.plant.solver import locate
 
     cat = Catenary.preset("en50318-2002")
     sol = ModalSolver(cat, Newmark(1e-3))
@@ -137,10 +137,10 @@ def test_bad_plant_input_raises_input_error(tmp_path):
     bad input anywhere in the plant must raise it, not a bare ValueError."""
     import numpy as np
 
-    from plant import Accelerometer, Catenary, Pantograph
-    from plant.coupled import run
-    from plant.drive import measure
-    from plant.validate import InputError
+    from pantobench.plant import Accelerometer, Catenary, Pantograph
+    from pantobench.plant.coupled import run
+    from pantobench.plant.drive import measure
+    from pantobench.plant.validate import InputError
 
     cat, pan = Catenary.preset("en50318-2002"), Pantograph.preset("en50318-2mass")
     rec = run(cat, pan, 250, x_start=120.0, x_end=200.0, window=(150.0, 190.0))

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from plant import Catenary, Pantograph, preset_names
-from plant.catenary import PRESETS
-from plant.coupled import _slackens, default_x_start, run
-from plant.drive import simulate
-from plant.fe import FESolver
-from plant.newmark import Newmark
-from plant.solver import locate
+from pantobench.plant import Catenary, Pantograph, preset_names
+from pantobench.plant.catenary import PRESETS
+from pantobench.plant.coupled import _slackens, default_x_start, run
+from pantobench.plant.drive import simulate
+from pantobench.plant.fe import FESolver
+from pantobench.plant.newmark import Newmark
+from pantobench.plant.solver import locate
 
 CATENARIES = sorted(PRESETS)
 PANTOGRAPHS = preset_names()
@@ -88,7 +88,7 @@ def test_default_start_follows_a_custom_window():
 
 
 def test_simulate_cli_default_arguments_on_benchmark_2015(capsys):
-    from studies.cli import main
+    from pantobench.cli import main
 
     assert main(["simulate", "--speed", "250", "--catenary", "benchmark-2015"]) == 0
     assert "benchmark-2015" in capsys.readouterr().out

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 from scipy.signal import place_poles
 
-from estimators import _pso
-from estimators._lti import place_observer, pole_mismatch
-from estimators._yt import place_poles_yt
-from estimators.luenberger_pso import LuenbergerPSO, poles_from_vector, vector_bounds
-from plant import Pantograph
-from plant.sensors import Accelerometer
+from pantobench.estimators import _pso
+from pantobench.estimators._lti import place_observer, pole_mismatch
+from pantobench.estimators._yt import place_poles_yt
+from pantobench.estimators.luenberger_pso import LuenbergerPSO, poles_from_vector, vector_bounds
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 
 SHIFT = np.array([0.3, -1.2, 2.0, 0.7])
 

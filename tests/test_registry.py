@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
-import estimators
-from estimators import ForceEstimator, registry
-from estimators.inertial import InertialCorrection
-from studies.cli import main
+from pantobench import estimators
+from pantobench.cli import main
+from pantobench.estimators import ForceEstimator, registry
+from pantobench.estimators.inertial import InertialCorrection
 
 BUILTINS = ["luenberger-pso", "akf", "akf-rts", "gplfm", "uio", "jis", "inertial"]
 PLUGIN_DIR = Path(__file__).resolve().parent / "plugin_example"
@@ -90,7 +90,7 @@ def toy_plugin(tmp_path, monkeypatch):
     """A plugin distribution ``pbtoy-plugin`` providing ``toy-plugin``."""
     (tmp_path / "pbtoy_plugin.py").write_text(textwrap.dedent('''
         """A toy plugin estimator (test fixture)."""
-        from estimators.inertial import InertialCorrection
+        from pantobench.estimators.inertial import InertialCorrection
 
         class ToyPlugin(InertialCorrection):
             """Inertial correction under another name."""

@@ -13,9 +13,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from studies import report, verdict
-from studies.report import findings, tables, twins
-from studies.report.spectra import transfer_magnitude
+from pantobench.reporting import study as report
+from pantobench.reporting.study import findings, tables, twins
+from pantobench.reporting.study.spectra import transfer_magnitude
+from pantobench.studies import verdict
 
 LABELS = {"akf": True, "uio": True, "akf-rts": False, "gplfm": False}  # label -> online
 METRICS = list(tables.WORSE)
@@ -447,8 +448,8 @@ corner = true
 
 
 def test_tiny_real_study_exports_its_report(tmp_path):
-    from studies.cli import main
-    from studies.store import Store
+    from pantobench.cli import main
+    from pantobench.studies.store import Store
 
     config = tmp_path / "tiny.toml"
     config.write_text(TINY, "utf-8")

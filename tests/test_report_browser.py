@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from test_report import fake_store
 
-from studies import report
+from pantobench.reporting import study as report
 
 # test-only: report, into the DOM, whether each image decoded
 PROBE = """<script>

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from plant import Accelerometer, Pantograph
-from plant.rig import LoadCell, RigTest, _replay, load_rig_record, simulate_rig
-from plant.validate import InputError
+from pantobench.plant import Accelerometer, Pantograph
+from pantobench.plant.rig import LoadCell, RigTest, _replay, load_rig_record, simulate_rig
+from pantobench.plant.validate import InputError
 
 SHORT = RigTest(duration_s=6.0, period_s=2.0, truth_rate_hz=2000.0)
 
@@ -80,7 +80,7 @@ def test_save_load_round_trip(tmp_path, suffix):
 
 
 def test_estimate_reader_accepts_a_rig_file(tmp_path):
-    from studies.userfiles import read_recording
+    from pantobench.userfiles import read_recording
 
     rec = simulate_rig(Pantograph.preset("seed"), SHORT, seed=6)
     got = read_recording(rec.save(tmp_path / "rig.csv"))

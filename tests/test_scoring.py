@@ -7,7 +7,7 @@ import pytest
 import scoring_reference as R
 from scipy import signal
 
-from estimators.scoring import (
+from pantobench.estimators.scoring import (
     DEFAULT_BANDS,
     Statistics,
     bandpass,
@@ -327,7 +327,7 @@ def _close(new, ref, what):
 
 
 def test_score_draw_reproduces_the_per_estimate_path_to_1e_12():
-    from estimators.scoring import score_draw
+    from pantobench.estimators.scoring import score_draw
 
     truth, est, mask = _study_like_draw()
     got = score_draw(truth, est, 1e-3, window=mask)
@@ -349,7 +349,7 @@ def test_score_draw_reproduces_the_per_estimate_path_to_1e_12():
 
 
 def test_single_estimate_functions_agree_with_the_reference():
-    from estimators.scoring import convergence_time
+    from pantobench.estimators.scoring import convergence_time
 
     truth, est, mask = _study_like_draw(seed=5)
     for e in est[:3]:
@@ -360,7 +360,7 @@ def test_single_estimate_functions_agree_with_the_reference():
 
 
 def test_score_draw_rejects_bad_estimates():
-    from estimators.scoring import score_draw
+    from pantobench.estimators.scoring import score_draw
 
     truth, est, mask = _study_like_draw()
     with pytest.raises(ValueError, match="shape"):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from plant.sensors import Accelerometer, SensorRecord
+from pantobench.plant.sensors import Accelerometer, SensorRecord
 
 
 def _truth(rate: float, duration: float, k: int = 2, fill: float = 0.0):

@@ -25,13 +25,13 @@ import numpy as np
 import pytest
 from conftest import registered
 
-import estimators
-from estimators import ForceEstimator
-from estimators import registry as reg
-from plant.validate import InputError
-from studies import config, identity
-from studies.cli import main
-from studies.store import Store
+from pantobench import estimators
+from pantobench.cli import main
+from pantobench.estimators import ForceEstimator
+from pantobench.estimators import registry as reg
+from pantobench.plant.validate import InputError
+from pantobench.studies import config, identity
+from pantobench.studies.store import Store
 
 SMALL = """
 kind = "speeds"
@@ -145,8 +145,8 @@ def test_bad_config_is_one_line_exit_2_nothing_written(tmp_path, capsys, case):
 
 
 def test_constraints_are_checked_by_set_params_and_fit():
-    from estimators.uio import UnknownInputObserver
-    from plant import Pantograph
+    from pantobench.estimators.uio import UnknownInputObserver
+    from pantobench.plant import Pantograph
 
     est = UnknownInputObserver()
     with pytest.raises(InputError, match="corner must be a number >= 0, got -1.0"):
@@ -163,7 +163,7 @@ def test_default_lead_fits_every_speed(tmp_path, catenary):
     cfg_path = _write(tmp_path / "s.toml", f'kind = "speeds"\nestimators = ["inertial"]\n'
                       f'[plant]\ncatenary = "{catenary}"\n[scenario]\nspeeds_kmh = {speeds}\n')
     cfg = config.load("s", cfg_path)
-    from plant import Catenary, Pantograph
+    from pantobench.plant import Catenary, Pantograph
 
     cat, source = Catenary.preset(catenary), Pantograph.preset(cfg.source_pantograph)
     for speed, lead in cfg.start_leads:
@@ -176,10 +176,10 @@ def test_default_lead_fits_every_speed(tmp_path, catenary):
 
 
 def test_run_in_matches_a_real_run_and_the_clipped_lead_measures():
-    from plant import Catenary, Pantograph
-    from plant.drive import measure, window_start_s
-    from plant.sensors import Accelerometer
-    from studies.runcache import cached_run
+    from pantobench.plant import Catenary, Pantograph
+    from pantobench.plant.drive import measure, window_start_s
+    from pantobench.plant.sensors import Accelerometer
+    from pantobench.studies.runcache import cached_run
 
     cat, pan = Catenary.preset("benchmark-2015"), Pantograph.preset("en50318-2mass")
     record, _ = cached_run(cat, pan, 320.0, model="modal", dt=1e-3)

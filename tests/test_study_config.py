@@ -7,9 +7,9 @@ import textwrap
 
 import pytest
 
-from plant.validate import InputError
-from studies import config
-from studies.cli import main
+from pantobench.cli import main
+from pantobench.plant.validate import InputError
+from pantobench.studies import config
 
 GOOD = """
 kind = "robustness"

@@ -6,9 +6,9 @@ import textwrap
 
 import numpy as np
 
-from studies import config, runner
-from studies.cli import main
-from studies.store import KEY_COLUMNS, Store
+from pantobench.cli import main
+from pantobench.studies import config, runner
+from pantobench.studies.store import KEY_COLUMNS, Store
 
 SENSORS = """
 kind = "sensors"

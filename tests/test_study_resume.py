@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from studies.store import SCORE_COLUMNS, Store
+from pantobench.studies.store import SCORE_COLUMNS, Store
 
 CFG = """
 kind = "robustness"

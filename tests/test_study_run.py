@@ -9,11 +9,11 @@ import pandas as pd
 import pytest
 from conftest import registered
 
-from estimators import ForceEstimator
-from estimators.base import Estimate
-from studies import config, runner, tasks
-from studies.cli import main
-from studies.store import KEY_COLUMNS, SCORE_COLUMNS, Store
+from pantobench.cli import main
+from pantobench.estimators import ForceEstimator
+from pantobench.estimators.base import Estimate
+from pantobench.studies import config, runner, tasks
+from pantobench.studies.store import KEY_COLUMNS, SCORE_COLUMNS, Store
 
 
 class Flaky(ForceEstimator):
@@ -104,7 +104,7 @@ def test_rows_and_contract(serial):
 def test_rows_equal_the_per_estimate_metrics(serial):
     # the task scores all estimates of a draw at once; each row must be what the one-estimate
     # functions of estimators.scoring give on the stored example series (to 1e-12)
-    from estimators.scoring import convergence_time, errors, statistics
+    from pantobench.estimators.scoring import convergence_time, errors, statistics
 
     df = serial.scores()
     for s in serial.series():
@@ -188,7 +188,7 @@ def test_rerun_same_args_runs_nothing_other_args_refused(serial, tiny, capsys):
 
 
 def test_replay_memo_equals_plant_replay():
-    from plant import Pantograph
+    from pantobench.plant import Pantograph
 
     p = Pantograph.preset("seed")
     force = 120 + 10 * np.sin(np.arange(500) * 0.05)

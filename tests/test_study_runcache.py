@@ -7,9 +7,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from plant import Catenary, Pantograph
-from plant.sensors import Accelerometer
-from studies import runcache
+from pantobench.plant import Catenary, Pantograph
+from pantobench.plant.sensors import Accelerometer
+from pantobench.studies import runcache
 
 
 @pytest.fixture
@@ -43,7 +43,7 @@ def test_run_key_covers_the_inputs():
 
 
 def test_fit_cached_and_equal(cache):
-    import estimators
+    from pantobench import estimators
 
     cls = estimators.get("inertial")
     model, sensor = Pantograph.preset("seed"), Accelerometer()
@@ -57,9 +57,9 @@ def test_fit_cached_and_equal(cache):
 
 
 def test_runtime_classes_are_not_cached(cache):
-    import estimators
-    from estimators import ForceEstimator
-    from estimators.base import Estimate
+    from pantobench import estimators
+    from pantobench.estimators import ForceEstimator
+    from pantobench.estimators.base import Estimate
 
     class Local(ForceEstimator):
         """Runtime test class."""
@@ -86,9 +86,9 @@ def test_estimate_command_fits_once_across_calls(cache, tmp_path, monkeypatch):
     # pantograph, sensor and parameters must not fit again (a spy counts the fits)
     import pandas as pd
 
-    import estimators
-    from estimators.training import synthetic_training
-    from studies.cli import main
+    from pantobench import estimators
+    from pantobench.cli import main
+    from pantobench.estimators.training import synthetic_training
 
     data = synthetic_training(Pantograph.preset("seed"), 1e-3, seed=3, duration=3.0,
                               sensor=Accelerometer())
@@ -123,7 +123,7 @@ def test_every_backend_runs_tasks_under_one_blas_thread():
     # process was started with: raise the pool to 2 threads first, as an unpinned shell has it
     from threadpoolctl import threadpool_info, threadpool_limits
 
-    from studies import runner
+    from pantobench.studies import runner
 
     def blas_threads(item, shared):
         return {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}

@@ -11,12 +11,12 @@ import textwrap
 import numpy as np
 import pytest
 
-import estimators
-from estimators import ForceEstimator
-from estimators.base import Estimate
-from studies.cli import main
-from studies.store import Store
-from studies.tasks import TWIN_COLUMNS
+from pantobench import estimators
+from pantobench.cli import main
+from pantobench.estimators import ForceEstimator
+from pantobench.estimators.base import Estimate
+from pantobench.studies.store import Store
+from pantobench.studies.tasks import TWIN_COLUMNS
 
 #: Score columns the twin shadows, in TWIN_COLUMNS order.
 NOMINAL_COLUMNS = ("nrmse_dyn", "mean_err_N", "std_err_pct")

@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 from conftest import pantograph_text
 
-from plant.validate import InputError
-from studies.cli import main
-from studies.config import load
+from pantobench.cli import main
+from pantobench.plant.validate import InputError
+from pantobench.studies.config import load
 
 
 def test_study_config_accepts_a_pantograph_toml(tmp_path):

@@ -25,15 +25,15 @@ import warnings
 import numpy as np
 import pytest
 
-from estimators import _tuning
-from estimators.akf import AugmentedKalmanFilter
-from estimators.akf_rts import AugmentedKalmanSmoother
-from estimators.checks import check_estimator
-from estimators.gplfm import GaussianProcessLatentForce
-from estimators.training import band_limited_force
-from plant import Pantograph
-from plant.sensors import Accelerometer
-from plant.validate import InputError
+from pantobench.estimators import _tuning
+from pantobench.estimators.akf import AugmentedKalmanFilter
+from pantobench.estimators.akf_rts import AugmentedKalmanSmoother
+from pantobench.estimators.checks import check_estimator
+from pantobench.estimators.gplfm import GaussianProcessLatentForce
+from pantobench.estimators.training import band_limited_force
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
+from pantobench.plant.validate import InputError
 
 DT = 1e-3
 CLASSES = (AugmentedKalmanFilter, AugmentedKalmanSmoother, GaussianProcessLatentForce)

@@ -7,12 +7,12 @@ import pandas as pd
 import pytest
 from conftest import pantograph_text, sensor_text
 
-from estimators.base import datasheet
-from plant import Pantograph
-from plant.sensors import Accelerometer
-from plant.validate import InputError
-from studies import userfiles
-from studies.userfiles import (
+from pantobench import userfiles
+from pantobench.estimators.base import datasheet
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
+from pantobench.plant.validate import InputError
+from pantobench.userfiles import (
     G,
     load_sensor,
     parse_columns,

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from studies import verdict
+from pantobench.studies import verdict
 
 
 def _scores(values: dict, speed=250.0, level=20.0, case="default", online=None):
@@ -202,7 +202,7 @@ batch_draws = 2
 
 
 def _study(tmp_path, name, *extra):
-    from studies.cli import main
+    from pantobench.cli import main
 
     config = tmp_path / "settle.toml"
     config.write_text(SETTLE, "utf-8")
@@ -218,8 +218,8 @@ def _keyed(frame):
 
 
 def test_until_settled_stops_when_decided_and_keeps_the_fixed_run_numbers(tmp_path, monkeypatch):
-    from studies import runner
-    from studies.store import Store
+    from pantobench.studies import runner
+    from pantobench.studies.store import Store
 
     monkeypatch.setattr(runner, "SETTLE_ROUND_DRAWS", verdict.MIN_DRAWS)
     out = _study(tmp_path, "settled", "--until-settled", "0.05")
@@ -252,9 +252,9 @@ def test_until_settled_stops_when_decided_and_keeps_the_fixed_run_numbers(tmp_pa
 
 
 def test_until_settled_stops_at_runs_while_a_verdict_stays_open(tmp_path, monkeypatch):
-    from studies import runner
-    from studies import verdict as v
-    from studies.store import Store
+    from pantobench.studies import runner
+    from pantobench.studies import verdict as v
+    from pantobench.studies.store import Store
 
     monkeypatch.setattr(runner, "SETTLE_ROUND_DRAWS", 4)
     monkeypatch.setattr(v, "cell_state", lambda row, pairs, margin: "open")
@@ -265,7 +265,7 @@ def test_until_settled_stops_at_runs_while_a_verdict_stays_open(tmp_path, monkey
 
 
 def test_until_settled_margin_must_be_positive(capsys):
-    from studies.cli import main
+    from pantobench.cli import main
 
     assert main(["study", "robustness", "--until-settled", "-1"]) == 2
     assert "margin must be > 0" in capsys.readouterr().err
@@ -275,7 +275,7 @@ def test_a_store_written_before_twins_stops_and_examples_reads_and_upgrades(tmp_
     """Old stores: no twin columns (NaN), no stops (empty), no examples; resume upgrades."""
     import sqlite3
 
-    from studies import store as st
+    from pantobench.studies import store as st
 
     old = [c for c in st.SCORE_COLUMNS if c not in st.OPTIONAL_COLUMNS]
     path = tmp_path / st.FILENAME

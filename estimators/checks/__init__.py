@@ -4,13 +4,13 @@ In the manner of scikit-learn's ``check_estimator`` and sktime/skbase: one
 set of checks of the estimator contract (:mod:`estimators.base`), usable on
 any class, built-in or third-party::
 
-    from estimators.checks import check_estimator
+    from pantobench.estimators.checks import check_estimator
     check_estimator(MyEstimator)                        # raises AssertionError
     check_estimator(MyEstimator, max_dynamic_nrmse=0.5)  # stricter accuracy
 
 or, in a plugin's own pytest suite, one test per check::
 
-    from estimators.checks import parametrize_with_checks
+    from pantobench.estimators.checks import parametrize_with_checks
 
     @parametrize_with_checks([MyEstimator])
     def test_conformance(check):
@@ -39,11 +39,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
 
-from plant import Pantograph
-
-from ..scoring import dynamic_nrmse
-from . import accuracy, contract, numerics, twin
-from ._harness import (
+from pantobench.estimators.checks import accuracy, contract, numerics, twin
+from pantobench.estimators.checks._harness import (
     ACCURACY_PRESETS,
     CONTRACT_SAMPLES,
     DEFAULT_MAX_DYNAMIC_NRMSE,
@@ -51,8 +48,10 @@ from ._harness import (
     SkipCheck,
     spy_training,
 )
-from .contract import MUTATION_TRAINING_SEED
-from .records import RUN_IN, SCORING_SEED
+from pantobench.estimators.checks.contract import MUTATION_TRAINING_SEED
+from pantobench.estimators.checks.records import RUN_IN, SCORING_SEED
+from pantobench.estimators.scoring import dynamic_nrmse
+from pantobench.plant import Pantograph
 
 __all__ = [
     "ACCURACY_PRESETS", "CHECKS", "CHECK_NAMES", "CONTRACT_SAMPLES",

@@ -20,12 +20,11 @@ from collections.abc import Callable, Iterator, Mapping
 
 import numpy as np
 
-from plant import Pantograph
-from plant.sensors import Accelerometer
-
-from ..base import Estimate, ForceEstimator, TrainingData
-from ..scoring import dynamic_nrmse, window_mask
-from . import records
+from pantobench.estimators.base import Estimate, ForceEstimator, TrainingData
+from pantobench.estimators.checks import records
+from pantobench.estimators.scoring import dynamic_nrmse, window_mask
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 
 #: Presets the accuracy checks score on when no model is given.
 ACCURACY_PRESETS = ("seed", "benchmark-3mass")
@@ -51,7 +50,7 @@ def spy_training() -> Iterator[list]:
     restored on exit. Yields the list the seeds are appended to. Not
     thread-safe (it patches module globals): the checks run one at a time.
     """
-    from .. import training
+    from pantobench.estimators import training
 
     original = training.synthetic_training
     signature = inspect.signature(original)

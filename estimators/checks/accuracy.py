@@ -21,7 +21,7 @@ low-pass, then a window); the trivial ``P̂ = F0`` scores 1.0.
 
 from __future__ import annotations
 
-from ._harness import Harness
+from pantobench.estimators.checks._harness import Harness
 
 
 def check_nominal_accuracy(h: Harness) -> None:

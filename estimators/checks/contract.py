@@ -12,11 +12,17 @@ import sys
 
 import numpy as np
 
-from plant.sensors import Accelerometer
-
-from ..base import TAG_DEFAULTS, ForceEstimator, NotFittedError, TrainingData
-from ._harness import Harness, defaults, expect_error, outputs_equal, same, signature_params
-from .records import SCORING_SEED
+from pantobench.estimators.base import TAG_DEFAULTS, ForceEstimator, NotFittedError, TrainingData
+from pantobench.estimators.checks._harness import (
+    Harness,
+    defaults,
+    expect_error,
+    outputs_equal,
+    same,
+    signature_params,
+)
+from pantobench.estimators.checks.records import SCORING_SEED
+from pantobench.plant.sensors import Accelerometer
 
 #: Seed of the explicit training record of the input-mutation check.
 MUTATION_TRAINING_SEED = 424_243
@@ -96,7 +102,7 @@ def check_parameters_declared(h: Harness) -> None:
     h : Harness
         The class under test.
     """
-    from .._constraints import check_declaration
+    from pantobench.estimators._constraints import check_declaration
 
     problems = check_declaration(h.cls)
     assert not problems, f"{h.cls.__name__}: {'; '.join(problems)}"
@@ -177,7 +183,7 @@ def check_no_training_on_scoring_seed(h: Harness) -> None:
 
 def check_no_input_mutation(h: Harness) -> None:
     """fit() leaves model and training data alone; estimate() leaves acc alone."""
-    from ..training import synthetic_training
+    from pantobench.estimators.training import synthetic_training
 
     assert h.fit_info()["model_unchanged"], "fit(model, dt) modified the model"
     training = synthetic_training(h.model, h.dt, seed=MUTATION_TRAINING_SEED, duration=5.0)
@@ -219,7 +225,7 @@ def check_sensor_contract(h: Harness) -> None:
     other_rate = Accelerometer(rate_hz=0.5 / h.dt)
     expect_error(ValueError, lambda: h.new().fit(h.model, h.dt, sensor=other_rate),
                  f"fit(dt={h.dt:g}, sensor at {other_rate.rate_hz:g} Hz)", match="rate")
-    from ..training import synthetic_training
+    from pantobench.estimators.training import synthetic_training
 
     plain = synthetic_training(h.model, h.dt, seed=MUTATION_TRAINING_SEED, duration=2.5)
     expect_error(ValueError, lambda: h.new().fit(h.model, h.dt, training=plain, sensor=sensor),

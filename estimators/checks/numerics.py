@@ -14,8 +14,14 @@ import pickle
 
 import numpy as np
 
-from ..base import Estimate
-from ._harness import Harness, SkipCheck, expect_error, outputs_equal, same
+from pantobench.estimators.base import Estimate
+from pantobench.estimators.checks._harness import (
+    Harness,
+    SkipCheck,
+    expect_error,
+    outputs_equal,
+    same,
+)
 
 _PATHS = ((False, "fit(model, dt)"), (True, "fit(model, dt, sensor)"))
 

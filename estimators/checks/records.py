@@ -32,10 +32,9 @@ import functools
 
 import numpy as np
 
-from plant import Pantograph
-from plant.sensors import Accelerometer
-
-from ..base import TrainingData
+from pantobench.estimators.base import TrainingData
+from pantobench.plant import Pantograph
+from pantobench.plant.sensors import Accelerometer
 
 #: Seed of the scoring records; distinct from every training seed.
 SCORING_SEED = 424_242
@@ -62,7 +61,7 @@ BIAS_WALK = 0.01
 @functools.lru_cache(maxsize=8)
 def scoring_record(model: Pantograph, dt: float) -> TrainingData:
     """In-distribution scoring record of ``model`` (seed :data:`SCORING_SEED`), cached."""
-    from ..training import synthetic_training
+    from pantobench.estimators.training import synthetic_training
 
     return synthetic_training(model, dt, seed=SCORING_SEED)
 

@@ -29,7 +29,7 @@ import pickle
 
 import numpy as np
 
-from ._harness import Harness, SkipCheck, outputs_equal
+from pantobench.estimators.checks._harness import Harness, SkipCheck, outputs_equal
 
 #: Relative perturbation of every parameter of the model of ``with_model_redesigns``.
 TWIN_PERTURBATION = 0.10

@@ -33,9 +33,9 @@ from numbers import Integral, Real
 
 import numpy as np
 
-from estimators import ForceEstimator
-from estimators.base import Estimate, Interval
-from estimators.training import synthetic_training
+from pantobench.estimators import ForceEstimator
+from pantobench.estimators.base import Estimate, Interval
+from pantobench.estimators.training import synthetic_training
 
 
 class LeastSquaresInertia(ForceEstimator):

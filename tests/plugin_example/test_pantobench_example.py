@@ -7,7 +7,7 @@ thresholds every third-party class gets.
 
 from pantobench_example import LeastSquaresInertia
 
-from estimators.checks import parametrize_with_checks
+from pantobench.estimators.checks import parametrize_with_checks
 
 
 @parametrize_with_checks([LeastSquaresInertia])

@@ -12,9 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from studies.verdict import sentence, tied_labels
-
-from .tables import headline_case
+from pantobench.reporting.study.tables import headline_case
+from pantobench.studies.verdict import sentence, tied_labels
 
 
 def _cell(text) -> str:

@@ -10,11 +10,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from plant.validate import InputError
+from pantobench.plant.validate import InputError
 
 
 def _cmd_estimators_list(args) -> int:
-    import estimators
+    from pantobench import estimators
 
     rows = []
     for name in estimators.names():
@@ -39,7 +39,7 @@ def _cmd_estimators_list(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from plant.validation import format_table, run_case, write_json
+    from pantobench.plant.validation import format_table, run_case, write_json
 
     cases = [run_case(speed, model=args.model, dt=args.dt) for speed in args.speed]
     print(format_table(cases))
@@ -53,11 +53,10 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_simulate(args) -> int:
-    from plant import Catenary
-    from plant.drive import simulate
-
-    from .scoring import statistics
-    from .userfiles import resolve_pantograph
+    from pantobench.estimators.scoring import statistics
+    from pantobench.plant import Catenary
+    from pantobench.plant.drive import simulate
+    from pantobench.userfiles import resolve_pantograph
 
     for flag, value in (("--out", args.out), ("--sensor-out", args.sensor_out)):
         if value and not value.lower().endswith((".csv", ".npz")):
@@ -86,7 +85,7 @@ def _save_sensor(data, path):
     import numpy as np
     import pandas as pd
 
-    from plant._io import atomic_write
+    from pantobench.plant.io import atomic_write
 
     path = Path(path)
     cols = {"t_s": data.t, "acc_1_m_s2": data.acc[:, 0], "acc_2_m_s2": data.acc[:, 1],
@@ -101,7 +100,7 @@ def _save_sensor(data, path):
 def _cmd_study(args) -> int:
     from pathlib import Path
 
-    from . import config, runner
+    from pantobench.studies import config, runner
 
     cfg = config.load(args.name, args.config, quick=args.quick, runs=args.runs, seed=args.seed,
                       estimators=args.estimators)
@@ -122,7 +121,7 @@ def _cmd_study(args) -> int:
     print(f"{cfg.study}: ran {res['ran']} tasks ({res['skipped']} already stored), "
           f"{res['failed']} failed estimator rows, {res['wall_s']:.1f} s")
     if args.until_settled is not None:
-        from .store import Store
+        from pantobench.studies.store import Store
 
         for _, r in Store(res["store"]).stops().iterrows():
             print(f"  {r['speed_kmh']:g} km/h, {r['uncertainty_pct']:g} %: {r['n_draws']} draws, "
@@ -153,21 +152,20 @@ def _int(what: str):
 
 
 def _catenaries() -> list[str]:
-    from plant.catenary import PRESETS
+    from pantobench.plant.catenary import PRESETS
 
     return list(PRESETS)
 
 
 def _pantographs() -> list[str]:
-    from plant import preset_names
+    from pantobench.plant import preset_names
 
     return preset_names()
 
 
 def _add_study(sub) -> None:
-    import estimators
-
-    from .config import available
+    from pantobench import estimators
+    from pantobench.studies.config import available
 
     st = sub.add_parser(
         "study", help="run (or resume) a study into reports/NAME/",
@@ -280,10 +278,10 @@ def build_parser() -> argparse.ArgumentParser:
     est_sub.add_parser("list", help="list registered estimators").set_defaults(
         func=_cmd_estimators_list)
     _add_study(sub)
-    from .estimate import add_parser as add_estimate
+    from pantobench.estimate import add_parser as add_estimate
 
     add_estimate(sub)
-    from .rig_commands import add_parsers as add_rig
+    from pantobench.cli.rig import add_parsers as add_rig
 
     add_rig(sub)
     return parser

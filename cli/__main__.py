@@ -1,5 +1,5 @@
 """Run the studies command line: ``python -m studies``."""
 
-from .cli import main
+from pantobench.cli import main
 
 raise SystemExit(main())

@@ -35,10 +35,10 @@ from pathlib import Path
 
 import numpy as np
 
-from plant import Pantograph
-from plant.pantograph import preset_names
-from plant.sensors import Accelerometer
-from plant.validate import InputError
+from pantobench.plant import Pantograph
+from pantobench.plant.pantograph import preset_names
+from pantobench.plant.sensors import Accelerometer
+from pantobench.plant.validate import InputError
 
 #: Standard gravity (m/s²), the factor of ``g=True`` (``--g``).
 G = 9.80665
@@ -154,7 +154,7 @@ def load_pantograph(path) -> Pantograph:
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
     if "uncertainty" in table:  # validated here; used by `estimate` (calibration.uncertainty)
-        from calibration import ModelUncertainty
+        from pantobench.calibration import ModelUncertainty
 
         ModelUncertainty.from_table(table["uncertainty"], pan, where)
     return pan

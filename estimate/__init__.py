@@ -73,10 +73,10 @@ from pathlib import Path
 
 import numpy as np
 
-from plant.validate import InputError
-
-from . import estimate_uncertainty, userfiles
-from .estimate_report import render_report
+from pantobench import userfiles
+from pantobench.estimate import uncertainty as estimate_uncertainty
+from pantobench.plant.validate import InputError
+from pantobench.reporting.estimate_page import render_report
 
 DEFAULT_OUT = "reports/estimate"
 #: Chunk length and warm-up overlap of :func:`estimate_chunked` (s).
@@ -202,8 +202,8 @@ def prior_force(pantograph, force: float | None = None, curve: str | None = None
 
 def estimator_names(spec: str) -> list[str]:
     """Registered estimator names from ``"a,b"`` or ``"all"`` (unknown names: InputError)."""
-    import estimators
-    from plant.validate import choice
+    from pantobench import estimators
+    from pantobench.plant.validate import choice
 
     if spec.strip() == "all":  # a broken plugin is warned about and left out
         return estimators.available()
@@ -439,9 +439,8 @@ def run_estimator(name: str, job: Job) -> EstimatorRun:
     -------
     EstimatorRun
     """
-    import estimators
-
-    from .runcache import cached_fit
+    from pantobench import estimators
+    from pantobench.studies.runcache import cached_fit
 
     cls = estimators.get(name)
     t0 = time.perf_counter()
@@ -566,7 +565,7 @@ def statistics_table(runs: list[EstimatorRun], job: Job):
     """
     import pandas as pd
 
-    from estimators.scoring import statistics
+    from pantobench.estimators.scoring import statistics
 
     rows = []
     for r in runs:
@@ -583,7 +582,7 @@ def _stat_column(key: str) -> str:
 
 def write_outputs(job: Job, runs: list[EstimatorRun], versions: dict) -> list[Path]:
     """Write ``force.csv``, ``statistics.csv`` and ``index.html`` atomically into ``job.out``."""
-    from plant._io import atomic_write
+    from pantobench.plant.io import atomic_write
 
     stats = statistics_table(runs, job)
     html = render_report(job, runs, stats, versions)
@@ -638,7 +637,7 @@ def run(args) -> int:
         print(line)
     for note in job.notes:
         print(note, file=sys.stderr)
-    from .runner import one_blas_thread
+    from pantobench.studies.runner import one_blas_thread
 
     runs = []
     with one_blas_thread():  # small-matrix work: one thread per process, as the study workers

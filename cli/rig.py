@@ -15,13 +15,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from plant.validate import InputError
-
-from . import userfiles
+from pantobench import userfiles
+from pantobench.plant.validate import InputError
 
 
 def _sensor(path):
-    from plant import Accelerometer
+    from pantobench.plant import Accelerometer
 
     return (Accelerometer(), "default accelerometer (1 kHz, Butterworth 4 at 250 Hz)") \
         if path is None else (userfiles.load_sensor(path), str(path))
@@ -30,7 +29,7 @@ def _sensor(path):
 def _cmd_simulate_rig(args) -> int:
     import numpy as np
 
-    from plant.rig import LoadCell, RigTest, simulate_rig
+    from pantobench.plant.rig import LoadCell, RigTest, simulate_rig
 
     if not args.out.lower().endswith((".csv", ".npz")):
         raise InputError(f"--out must end in .csv or .npz, got {args.out!r}")
@@ -51,8 +50,8 @@ def _cmd_simulate_rig(args) -> int:
           f"{test.amplitude_n:g} N RMS on {record.meta['preload_N']:g} N, seed {args.seed}")
     print(f"wrote {record.save(args.out)}")
     if args.truth_out:
-        from calibration.uncertainty import pantograph_toml
-        from plant._io import atomic_write
+        from pantobench.calibration.uncertainty import pantograph_toml
+        from pantobench.plant.io import atomic_write
 
         text = pantograph_toml(pan, comment="true pantograph of a simulated rig test")
         print(f"wrote {atomic_write(args.truth_out, lambda fh: fh.write(text), mode='w')}")
@@ -60,7 +59,7 @@ def _cmd_simulate_rig(args) -> int:
 
 
 def _load_cell(args, record):
-    from plant.rig import LoadCell
+    from pantobench.plant.rig import LoadCell
 
     if args.load_cell_cutoff is not None or args.load_cell_order is not None:
         if args.load_cell_order is None or (args.load_cell_order and
@@ -75,8 +74,8 @@ def _load_cell(args, record):
 
 
 def _cmd_calibrate(args) -> int:
-    from calibration import identify
-    from plant.rig import load_rig_record
+    from pantobench.calibration import identify
+    from pantobench.plant.rig import load_rig_record
 
     record = load_rig_record(args.rig_file)
     start = userfiles.resolve_pantograph(args.pantograph)
@@ -116,12 +115,11 @@ def write_calibration(cal, out: Path, source: str) -> list[Path]:
     """
     import pandas as pd
 
-    from calibration import ModelUncertainty
-    from calibration.page import parameter_rows, render_page
-    from calibration.uncertainty import pantograph_toml
-    from plant._io import atomic_write
-
-    from .estimate import versions
+    from pantobench.calibration import ModelUncertainty
+    from pantobench.calibration.uncertainty import pantograph_toml
+    from pantobench.estimate import versions
+    from pantobench.plant.io import atomic_write
+    from pantobench.reporting.calibration_page import parameter_rows, render_page
 
     unc = ModelUncertainty(cal.pantograph, cal.names, cal.log_cov)
     text = pantograph_toml(cal.pantograph, unc, comment=(
@@ -152,7 +150,7 @@ def _int(text: str) -> int:
 
 def add_parsers(sub) -> None:
     """Add ``simulate-rig`` and ``calibrate`` to the ``pantobench`` subparsers ``sub``."""
-    from plant.rig import KINDS, LoadCell, RigTest
+    from pantobench.plant.rig import KINDS, LoadCell, RigTest
 
     d, lc = RigTest(), LoadCell()
     p = sub.add_parser("simulate-rig", help="simulate a rig test with a known force",

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # the command's data types; imported for annotations only
-    from .estimate import EstimatorRun, Job
+    from pantobench.estimate import EstimatorRun, Job
 
 #: Records up to this many samples are drawn sample by sample; longer ones as
 #: statistics over bins (a line of millions of points only shows ink).
@@ -48,7 +48,7 @@ def _figure(rows: int = 1, cols: int = 1, size=(9.0, 3.2)):
 
 def filtered_forces(runs: list[EstimatorRun], dt: float) -> np.ndarray:
     """The estimates after the 20 Hz zero-phase low-pass, one column each, shape (n, k)."""
-    from estimators.scoring import lowpass
+    from pantobench.estimators.scoring import lowpass
 
     out = np.empty((runs[0].force.size, len(runs)))
     for j, r in enumerate(runs):  # column by column: the filter's copies stay 1-D

@@ -20,11 +20,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from plant._io import atomic_write
-
-from .markdown import summary_md
-from .page import judge, render
-from .tables import sorted_scores, summary
+from pantobench.plant.io import atomic_write
+from pantobench.reporting.study.markdown import summary_md
+from pantobench.reporting.study.page import judge, render
+from pantobench.reporting.study.tables import sorted_scores, summary
 
 __all__ = ["export", "render", "summary"]
 

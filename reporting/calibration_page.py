@@ -16,7 +16,7 @@ import io
 
 import numpy as np
 
-from .identify import Z95, Calibration, parameter_names, parameter_vector
+from pantobench.calibration.identify import Z95, Calibration, parameter_names, parameter_vector
 
 _UNITS = {"m": "kg", "k": "N/m", "c": "N s/m"}
 

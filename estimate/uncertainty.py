@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from plant.validate import InputError
+from pantobench.plant.validate import InputError
 
 #: Default number of drawn models: with every built-in estimator a 60 s
 #: record stays under a minute (``benchmarks/bench_calibrate.py`` measures it).
@@ -64,7 +64,7 @@ def load_uncertainty(name_or_path, pantograph):
     -------
     calibration.ModelUncertainty or None
     """
-    from calibration import ModelUncertainty
+    from pantobench.calibration import ModelUncertainty
 
     path = Path(name_or_path)
     if path.suffix.lower() != ".toml" or not path.is_file():
@@ -116,7 +116,7 @@ class UncertainRun:
 
 def _estimator_for(run, model, job):
     """A fresh estimator with the nominal run's parameters (and tuned values), fitted on model."""
-    import estimators
+    from pantobench import estimators
 
     params = dict(run.params)
     fitted = getattr(run, "fitted", None)
@@ -149,9 +149,8 @@ def run_draws(job, runs, uncertainty, count: int, seed: int) -> list[UncertainRu
     -------
     list of UncertainRun
     """
-    from estimators.scoring import lowpass, statistics
-
-    from .estimate import estimate_chunked
+    from pantobench.estimate import estimate_chunked
+    from pantobench.estimators.scoring import lowpass, statistics
 
     models = uncertainty.draw(count, seed)
     out = []
@@ -236,7 +235,7 @@ def render_page(job, uruns: list[UncertainRun], frame, count: int, seed: int, so
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from calibration.page import png_uri
+    from pantobench.reporting.calibration_page import png_uri
 
     t = job.recording.t
     step = max(1, t.size // 20_000)  # a drawn line of millions of points only shows ink
@@ -287,7 +286,7 @@ def write(job, uruns, count: int, seed: int, source: str) -> list[Path]:
     -------
     list of Path
     """
-    from plant._io import atomic_write
+    from pantobench.plant.io import atomic_write
 
     frame = table(uruns)
     page = render_page(job, uruns, frame, count, seed, source)

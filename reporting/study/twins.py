@@ -22,9 +22,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from studies.verdict import LEVEL, N_BOOT, cell_seed
-
-from .tables import random_draws
+from pantobench.reporting.study.tables import random_draws
+from pantobench.studies.verdict import LEVEL, N_BOOT, cell_seed
 
 #: The oracle twin's score columns and the nominal columns they mirror.
 TWIN = {"nrmse_dyn": "nrmse_dyn_twin", "mean_err_N": "mean_err_N_twin",

@@ -35,10 +35,16 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from studies.verdict import sentence, tied_labels
-
-from .tables import HEADLINE, headline_case, per_label, random_draws, select, worst95
-from .twins import model_error_share
+from pantobench.reporting.study.tables import (
+    HEADLINE,
+    headline_case,
+    per_label,
+    random_draws,
+    select,
+    worst95,
+)
+from pantobench.reporting.study.twins import model_error_share
+from pantobench.studies.verdict import sentence, tied_labels
 
 #: Model error dominates when the exact-model p95 is below this fraction of the headline p95.
 MODEL_SHARE = 0.5

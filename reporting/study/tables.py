@@ -381,7 +381,7 @@ def named_statistics(entries: list[dict]) -> pd.DataFrame:
         columns mean, σ, statistical max/min, max, min (N) over the report
         window after the 20 Hz low-pass.
     """
-    from estimators.scoring import statistics
+    from pantobench.estimators.scoring import statistics
 
     records, index = [], []
     for e in sorted(entries, key=lambda e: (float(e["uncertainty_pct"]), e["label"])):

@@ -23,10 +23,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullLocator
 
-from estimators.scoring import lowpass
-
-from .spectra import MIN_COHERENCE, transfer_magnitude
-from .tables import HEADLINE, per_label
+from pantobench.estimators.scoring import lowpass
+from pantobench.reporting.study.spectra import MIN_COHERENCE, transfer_magnitude
+from pantobench.reporting.study.tables import HEADLINE, per_label
 
 #: Resolution of every figure (dots per inch): small pages, readable labels.
 DPI = 90
@@ -334,7 +333,7 @@ def critical_difference(rows: pd.DataFrame) -> str | None:
     """
     import scikit_posthocs as sp
 
-    from studies.verdict import friedman
+    from pantobench.studies.verdict import friedman
 
     tests = {speed: friedman(group) for speed, group in rows.groupby("speed_kmh", sort=True)}
     tests = {s: t for s, t in tests.items() if t is not None}

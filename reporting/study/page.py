@@ -23,9 +23,8 @@ from markupsafe import Markup
 from matplotlib import colormaps
 from matplotlib.colors import to_hex
 
-from studies import verdict as _verdict
-
-from . import figures, findings, tables, twins
+from pantobench.reporting.study import figures, findings, tables, twins
+from pantobench.studies import verdict as _verdict
 
 TEMPLATES = Path(__file__).resolve().parents[1] / "templates"
 #: Meta fields listed under "What produced this report", in order.
