@@ -41,8 +41,10 @@ study-sensors: setup
 bench: setup
 	$(PY) benchmarks/run.py
 
+# ruff (style, numpydoc) and import-linter (the layer contracts in pyproject.toml)
 lint: setup
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/lint-imports
 
 clean:
 	rm -rf $(VENV) .pytest_cache

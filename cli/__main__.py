@@ -1,4 +1,4 @@
-"""Run the studies command line: ``python -m studies``."""
+"""``python -m pantobench.cli``: the ``pantobench`` command."""
 
 from pantobench.cli import main
 

@@ -148,7 +148,7 @@ def _int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
 
 
-def add_parsers(sub) -> None:
+def add_parser(sub) -> None:
     """Add ``simulate-rig`` and ``calibrate`` to the ``pantobench`` subparsers ``sub``."""
     from pantobench.plant.rig import KINDS, LoadCell, RigTest
 

@@ -25,8 +25,8 @@ import numbers
 import numpy as np
 
 __all__ = [
-    "InputError", "below_nyquist", "bounded", "choice", "finite_array", "integer", "interval",
-    "non_negative", "non_negative_array", "positive", "positive_array", "real",
+    "InputError", "below_nyquist", "bounded", "choice", "finite_array", "first_line", "integer",
+    "interval", "non_negative", "non_negative_array", "positive", "positive_array", "real",
 ]
 
 
@@ -36,6 +36,33 @@ class InputError(ValueError):
     A ``ValueError`` subclass, so code that catches ``ValueError`` keeps
     working; the CLI reports it as one line and exits with status 2.
     """
+
+
+def first_line(exc: BaseException, default: str | None = None) -> str:
+    r"""The first line of an exception's message, for one-line error reports.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception.
+    default : str, optional
+        Text when the message is empty; default the exception's class name.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> first_line(ValueError("bad value\ndetails"))
+    'bad value'
+    >>> first_line(KeyError())
+    'KeyError'
+    """
+    text = str(exc)
+    if text:
+        return text.splitlines()[0]
+    return type(exc).__name__ if default is None else default
 
 
 def _fmt(arr: np.ndarray, idx: int) -> str:

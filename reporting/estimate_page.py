@@ -5,17 +5,20 @@ page shows every estimate over time and as a histogram, the pairwise dynamic
 RMS differences and correlations (:func:`disagreement`), the spread across
 estimators over time (:func:`across`) and what produced the page. Long
 records are drawn as per-bin statistics, not decimated lines.
+
+The page sits below the command in the layers (the command calls it, never the
+reverse), so it takes the command's objects by what they hold, not by type:
+a *job* with ``recording`` (``t``), ``pantograph``, ``sensor``, ``dt``,
+``window`` and the provenance fields of :class:`pantobench.estimate.Job`, and
+*runs* with ``name``, ``force``, ``variance``, ``tags``, ``params`` and timings
+as in :class:`pantobench.estimate.EstimatorRun`.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
-
-if TYPE_CHECKING:  # the command's data types; imported for annotations only
-    from pantobench.estimate import EstimatorRun, Job
 
 #: Records up to this many samples are drawn sample by sample; longer ones as
 #: statistics over bins (a line of millions of points only shows ink).
@@ -46,7 +49,7 @@ def _figure(rows: int = 1, cols: int = 1, size=(9.0, 3.2)):
     return fig, fig.subplots(rows, cols, squeeze=False)
 
 
-def filtered_forces(runs: list[EstimatorRun], dt: float) -> np.ndarray:
+def filtered_forces(runs: list, dt: float) -> np.ndarray:
     """The estimates after the 20 Hz zero-phase low-pass, one column each, shape (n, k)."""
     from pantobench.estimators.scoring import lowpass
 
@@ -233,7 +236,7 @@ def _matrix_table(values, names, uuid: str, digits: int) -> str:
             .format_index(escape="html", axis=0).format_index(escape="html", axis=1).to_html())
 
 
-def _estimator_rows(runs: list[EstimatorRun]) -> list[dict]:
+def _estimator_rows(runs: list) -> list[dict]:
     return [{"name": r.name, "source": r.source,
              "kind": "online" if r.tags["online"] else "offline (smoother)",
              "uses_sensor": r.tags["uses_sensor"], "reference": r.tags["reference"],
@@ -241,7 +244,7 @@ def _estimator_rows(runs: list[EstimatorRun]) -> list[dict]:
              "fit_s": f"{r.fit_s:.2f}", "estimate_s": f"{r.estimate_s:.2f}"} for r in runs]
 
 
-def _inputs(job: Job) -> dict:
+def _inputs(job) -> dict:
     rec, pan = job.recording, job.pantograph
     sensor = job.sensor
     return {
@@ -265,7 +268,7 @@ def _inputs(job: Job) -> dict:
     }
 
 
-def render_report(job: Job, runs: list[EstimatorRun], stats, versions: dict) -> str:
+def render_report(job, runs: list, stats, versions: dict) -> str:
     """The self-contained ``index.html``: tables, base64 figures, what produced them.
 
     Parameters

@@ -1,4 +1,4 @@
-"""Running a study: plan the tasks, prepare what they share, execute, store, export.
+"""Running a study: plan the tasks, prepare what they share, execute, store.
 
 Execution backends (:class:`Backend`): ``serial`` (this process; tests and
 debugging), an embedded Dask ``LocalCluster`` (default: loopback, one process
@@ -10,8 +10,9 @@ input is checked before the output folder is touched; then the coupled runs
 (from :mod:`studies.runcache`, warming the mode cache) and the estimator fits
 (fanned out, one per distinct (estimator, dt, declared sensor)) are made once
 and shared with every worker in one scatter; the tasks that are not yet in
-the store run, each stored in its own transaction as it finishes; finally
-the report is exported from the store.
+the store run, each stored in its own transaction as it finishes. The
+report is the next layer's job (:func:`pantobench.reporting.study.export`
+reads the store; the ``study`` subcommand calls both).
 """
 
 from __future__ import annotations
@@ -509,7 +510,7 @@ def _light(record):
 
 def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False,
               until_settled: float | None = None, restart: bool = False) -> dict:
-    """Run (or resume) a study into ``out_dir`` and export its report.
+    """Run (or resume) a study into the store in ``out_dir`` (the report is exported by the caller).
 
     Parameters
     ----------
@@ -536,7 +537,7 @@ def run_study(cfg, out_dir, backend: Backend, *, argv=(), quiet: bool = False,
     -------
     dict
         ``{"store": Path, "ran": int, "skipped": int, "failed": int, "scored": int,
-        "wall_s": float, "files": {name: Path}, "moved": Path or None,
+        "wall_s": float, "moved": Path or None,
         "first_failure": str or None}`` (``scored``: score rows in the store).
     """
     from tqdm import tqdm
@@ -594,8 +595,7 @@ def _named_examples(cfg, store: Store, entropy: int, ex, classes) -> None:
     so re-running it reproduces the stored scores; only the series are kept
     (:meth:`studies.store.Store.write_examples`). Draws already kept are skipped.
     """
-    from pantobench.reporting.study.tables import headline_case
-    from pantobench.studies.verdict import named_draws
+    from pantobench.studies.verdict import headline_case, named_draws
 
     scores = store.scores()
     if scores.empty:
@@ -715,16 +715,8 @@ def _finish(store: Store, cfg, out_dir: Path, t0: float, skipped: int, ran: int)
     wall = (meta.get("wall_s") or 0.0) + (time.perf_counter() - t0)
     store.update_meta({"estimators": meta["estimators"], "finished": _now(), "wall_s": wall,
                        "n_failed": int(len(failures)), "n_tasks": len(plan(cfg))})
-    files = export(out_dir, store)
     store.close()
     return {"store": store.path, "ran": ran, "skipped": skipped, "failed": int(len(failures)),
-            "scored": int(len(scores)), "wall_s": wall, "files": files,
+            "scored": int(len(scores)), "wall_s": wall,
             "first_failure": (f"{failures['label'].iloc[0]}: {failures['message'].iloc[0]}"
                               if len(failures) else None)}
-
-
-def export(out_dir: Path, store: Store) -> dict:
-    """The CSVs and the HTML report from the store (:func:`studies.report.export`)."""
-    from pantobench.reporting.study import export as report_export
-
-    return report_export(Path(out_dir), store)

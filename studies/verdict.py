@@ -503,3 +503,28 @@ def named_draws(scores: pd.DataFrame, sensor_case: str | None = None) -> dict:
             gap = (per_draw - per_draw.median()).abs()
             out.append((float(level), int(gap.idxmin()), "nearest the median"))
     return {"speed_kmh": speed, "draws": out}
+
+
+def headline_case(scores: pd.DataFrame) -> dict:
+    """The slice the recommendation and the ranking are read from.
+
+    The study's highest uncertainty level, the ``default`` sensor case (or
+    the first case if there is none) and, where estimators ran both told and
+    not told the sensor, the told runs.
+
+    Parameters
+    ----------
+    scores : DataFrame
+        ``store.scores()``, not empty.
+
+    Returns
+    -------
+    dict
+        ``uncertainty_pct``, ``sensor_case``, ``sensor_told`` (None when
+        the study has one value only).
+    """
+    cases = sorted(scores["sensor_case"].unique())
+    case = "default" if "default" in cases else cases[0]
+    told = set(scores.loc[scores["sensor_case"] == case, "sensor_told"])
+    return {"uncertainty_pct": float(scores["uncertainty_pct"].max()), "sensor_case": case,
+            "sensor_told": True if len(told) > 1 else None}

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from pantobench import cli, estimators
+from pantobench.cli import estimators as cli_estimators
 from pantobench.plant import preset_names
 from pantobench.plant.catenary import PRESETS
 from pantobench.studies import config
@@ -17,7 +18,7 @@ def test_input_error_is_one_line_exit_2(capsys, monkeypatch):
     def bad(args):
         raise InputError("the value is wrong\nsecond line never shown")
 
-    monkeypatch.setattr(cli, "_cmd_estimators_list", bad)
+    monkeypatch.setattr(cli_estimators, "run", bad)
     assert cli.main(["estimators", "list"]) == 2
     assert capsys.readouterr().err == "error: the value is wrong\n"
 
@@ -27,7 +28,7 @@ def test_other_exceptions_keep_their_traceback(monkeypatch, exc):
     def broken(args):
         raise exc
 
-    monkeypatch.setattr(cli, "_cmd_estimators_list", broken)
+    monkeypatch.setattr(cli_estimators, "run", broken)
     with pytest.raises(type(exc)):
         cli.main(["estimators", "list"])
 

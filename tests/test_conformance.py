@@ -223,16 +223,15 @@ def test_plugin_example_passes_check_estimator(plugin_class):
     assert h.scores["seed"] < 0.55 and h.scores["benchmark-3mass"] < 0.6
 
 
-def test_readme_example_passes_check_estimator(monkeypatch):
-    """The class in README "## Writing an estimator" is a working estimator."""
+def test_plugin_guide_example_passes_check_estimator(monkeypatch):
+    """The first class in docs/plugins.md (writing an estimator) is a working estimator."""
     import types
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    section = readme[readme.index("## Writing an estimator"):]
-    code = section.split("```python\n", 1)[1].split("```", 1)[0]
-    module = types.ModuleType("readme_example")
-    monkeypatch.setitem(sys.modules, "readme_example", module)
-    exec(compile(code, "README.md", "exec"), module.__dict__)
+    guide = (Path(__file__).resolve().parents[1] / "docs" / "plugins.md").read_text()
+    code = guide.split("```python\n", 1)[1].split("```", 1)[0]
+    module = types.ModuleType("guide_example")
+    monkeypatch.setitem(sys.modules, "guide_example", module)
+    exec(compile(code, "docs/plugins.md", "exec"), module.__dict__)
     result = check_estimator(module.MyEstimator)
     assert {k for k, v in result.items() if v != "passed"} == TWIN_CHECKS
 

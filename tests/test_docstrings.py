@@ -19,15 +19,22 @@ import re
 
 import pytest
 
-PACKAGES = ("plant", "estimators", "studies", "calibration")
+
+def _layers() -> list[str]:
+    """Every pantobench layer package, as pyproject maps them (the namespace has no __init__)."""
+    import tomllib
+    from pathlib import Path
+
+    pyproject = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    return sorted(pyproject["tool"]["setuptools"]["package-dir"])
 
 
 def _modules():
-    for pkg_name in PACKAGES:
+    for pkg_name in _layers():
         pkg = importlib.import_module(pkg_name)
         yield pkg
         for info in pkgutil.walk_packages(pkg.__path__, prefix=f"{pkg_name}."):
-            if any(part.startswith("_") for part in info.name.split(".")[1:]):
+            if any(part.startswith("_") for part in info.name.split(".")[2:]):
                 continue
             yield importlib.import_module(info.name)
 

@@ -22,7 +22,7 @@ from conftest import sensor_text
 
 from pantobench import estimate as E
 from pantobench import estimators
-from pantobench.cli import _save_sensor
+from pantobench.cli.simulate import save_measurement
 from pantobench.estimators.scoring import statistics
 from pantobench.plant import Catenary, Pantograph
 from pantobench.plant.drive import simulate
@@ -40,7 +40,7 @@ def roundtrip(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("roundtrip")
     _, data = simulate(Catenary.preset("en50318-2002"), Pantograph.preset("seed"), 250.0,
                        mode="replay", seed=7)
-    csv = _save_sensor(data, tmp / "run.csv")
+    csv = save_measurement(data, tmp / "run.csv")
     sensor = tmp / "sensor.toml"
     sensor.write_text(sensor_text())
     window = (float(data.t[data.in_window][0]), float(data.t[data.in_window][-1]))

@@ -1,5 +1,6 @@
 """Structure of the plant package: no import cycle, and the solver interface
-names exactly what the coupled time loop calls."""
+names exactly what the coupled time loop calls (the layering between packages is
+import-linter's, tests/test_layout.py)."""
 
 import ast
 import subprocess
@@ -20,22 +21,24 @@ MODULES = sorted(p.stem for p in PLANT.glob("*.py"))
 
 def _imports(path: Path) -> set[str]:
     """Plant modules imported anywhere in ``path`` (top level or inside functions)."""
-    pkg = "plant"
+    pkg = "pantobench.plant"
     out = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
-            targets = [a.name.split(".") for a in node.names]
+            targets = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):
             base = (f"{pkg}.{node.module}" if node.module else pkg) if node.level \
                 else (node.module or "")
-            # "from <base> import x": x is a module if plant/x.py exists, else a name of base
-            targets = [(f"{base}.{a.name}" if base == pkg else base).split(".")
+            # "from <base> import x": x is a module if plant/x.py exists, else a name of base;
+            # "from pantobench import plant" is an edge to the package's __init__
+            targets = [f"{base}.{a.name}" if base in (pkg, "pantobench") else base
                        for a in node.names]
         else:
             continue
-        for parts in targets:
-            if parts[0] == pkg:
-                out.add(parts[1] if len(parts) > 1 and parts[1] in MODULES else "__init__")
+        for target in targets:
+            if target == pkg or target.startswith(pkg + "."):
+                rest = target[len(pkg) + 1:].split(".")[0]
+                out.add(rest if rest in MODULES else "__init__")
     out.discard(path.stem)
     return out
 
@@ -78,19 +81,10 @@ def test_plant_import_graph_is_acyclic():
         assert "coupled" not in graph[solver], f"plant/{solver}.py imports plant/coupled.py"
 
 
-def test_plant_never_imports_other_layers():
-    for m in MODULES:
-        tree = ast.parse((PLANT / f"{m}.py").read_text())
-        for node in ast.walk(tree):
-            if isinstance(node, ast.ImportFrom) and not node.level and node.module:
-                assert node.module.split(".")[0] not in ("estimators", "studies"), \
-                    f"plant/{m}.py imports {node.module} (data flows plant -> estimators, studies)"
-
-
 @pytest.mark.slow  # ~1 s per module; the graph test above is the fast check
 @pytest.mark.parametrize("module", [m for m in MODULES if m != "__init__"])
 def test_each_module_imports_alone_in_a_fresh_interpreter(module):
-    res = subprocess.run([sys.executable, "-c", f"import plant.{module}"],
+    res = subprocess.run([sys.executable, "-c", f"import pantobench.plant.{module}"],
                          capture_output=True, text=True)
     assert res.returncode == 0, res.stderr.strip().splitlines()[-1]
 

@@ -1,7 +1,7 @@
 """The report's sentences, read from the scores: recommendation and sensor requirements.
 
 :func:`recommend` turns the verdict table (:mod:`studies.verdict`) of the
-headline slice (:func:`studies.report.tables.headline_case`) into one row per
+headline slice (:func:`pantobench.studies.verdict.headline_case`) into one row per
 speed: the online and the offline recommendation, each either one estimator
 separated from every other of its role or the tied group with its intervals,
 and one sentence on what limits the named (or first-tied) estimators, from
@@ -37,14 +37,13 @@ import pandas as pd
 
 from pantobench.reporting.study.tables import (
     HEADLINE,
-    headline_case,
     per_label,
     random_draws,
     select,
     worst95,
 )
 from pantobench.reporting.study.twins import model_error_share
-from pantobench.studies.verdict import sentence, tied_labels
+from pantobench.studies.verdict import headline_case, sentence, tied_labels
 
 #: Model error dominates when the exact-model p95 is below this fraction of the headline p95.
 MODEL_SHARE = 0.5

@@ -2,7 +2,7 @@
 
 Written by every study beside ``verdict.csv`` so that prose quoting a study
 (the README points here) can never drift from the numbers: the recommended
-estimators of the headline slice (:func:`studies.report.tables.headline_case`),
+estimators of the headline slice (:func:`pantobench.studies.verdict.headline_case`),
 then every cell of ``verdict.csv`` in one table, then, for an
 ``--until-settled`` run, the draws each cell got and why drawing stopped.
 """
@@ -12,8 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from pantobench.reporting.study.tables import headline_case
-from pantobench.studies.verdict import sentence, tied_labels
+from pantobench.studies.verdict import headline_case, sentence, tied_labels
 
 
 def _cell(text) -> str:

@@ -25,6 +25,7 @@ from matplotlib.colors import to_hex
 
 from pantobench.reporting.study import figures, findings, tables, twins
 from pantobench.studies import verdict as _verdict
+from pantobench.studies.verdict import headline_case
 
 TEMPLATES = Path(__file__).resolve().parents[1] / "templates"
 #: Meta fields listed under "What produced this report", in order.
@@ -214,7 +215,7 @@ def pair_table(pairs: pd.DataFrame, case: dict) -> pd.DataFrame:
     pairs : DataFrame
         :func:`studies.verdict.verdicts` pair table.
     case : dict
-        :func:`studies.report.tables.headline_case` output.
+        :func:`pantobench.studies.verdict.headline_case` output.
 
     Returns
     -------
@@ -276,7 +277,7 @@ def _named_section(scores, summ, examples, case) -> dict:
 
 
 def _scored(scores, summ, series, meta, judged, stops=None, examples=()) -> dict:
-    case = tables.headline_case(scores)
+    case = headline_case(scores)
     verdict, pairs = judged
     entropy = int(meta.get("seed_entropy") or 0)
     rows = tables.select(scores, **case)
