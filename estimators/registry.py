@@ -19,7 +19,7 @@ import warnings
 from importlib.metadata import entry_points
 
 from pantobench.estimators.base import ForceEstimator
-from pantobench.plant.validate import InputError, choice
+from pantobench.plant.validate import InputError, choice, first_line
 
 ENTRY_POINT_GROUP = "pantobench.estimators"
 
@@ -75,7 +75,7 @@ def get(name: str) -> type[ForceEstimator]:
 
 
 def _first_line(exc: BaseException) -> str:
-    text = str(exc).splitlines()[0] if str(exc) else ""
+    text = first_line(exc, "")
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 

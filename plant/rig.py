@@ -50,7 +50,7 @@ import numpy as np
 from pantobench.plant import validate as check
 from pantobench.plant.pantograph import Pantograph
 from pantobench.plant.sensors import Accelerometer
-from pantobench.plant.validate import InputError
+from pantobench.plant.validate import InputError, first_line
 
 #: Excitation kinds of :class:`RigTest`.
 KINDS = ("random", "sweep")
@@ -364,7 +364,7 @@ def _columns(path: Path) -> tuple[dict, dict]:
             frame = pd.read_csv(path)
         except (OSError, UnicodeDecodeError, ValueError, pd.errors.ParserError) as exc:
             raise InputError(f"cannot read {str(path)!r} as CSV: "
-                             f"{str(exc).splitlines()[0] if str(exc) else exc!r}") from None
+                             f"{first_line(exc, repr(exc))}") from None
         return {str(c): frame[c].to_numpy() for c in frame.columns}, {}
     import zipfile
 

@@ -56,7 +56,7 @@ import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
-from pantobench.plant.validate import InputError
+from pantobench.plant.validate import InputError, first_line
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 KINDS = ("speeds", "robustness", "sensors")
@@ -529,7 +529,7 @@ def _sensor_fields(table, where: str, base: dict) -> dict:
     try:
         sensor = Accelerometer(**merged)
     except (TypeError, ValueError) as exc:
-        raise InputError(f"{where}: {str(exc).splitlines()[0]}") from None
+        raise InputError(f"{where}: {first_line(exc)}") from None
     return {f.name: getattr(sensor, f.name) for f in fields(Accelerometer)}
 
 
@@ -612,7 +612,7 @@ def _estimator(i: int, item) -> EstimatorSpec:
         cls.validate_params(params)
         cls(**params)
     except (TypeError, ValueError) as exc:
-        raise InputError(f"{where} ({name}): {str(exc).splitlines()[0]}") from None
+        raise InputError(f"{where} ({name}): {first_line(exc)}") from None
     label = item.get("label", name)
     if not isinstance(label, str) or not label:
         raise InputError(f"{where}.label must be a non-empty string, got {label!r}")

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pantobench.plant.validate import InputError
+from pantobench.plant.validate import InputError, first_line
 from pantobench.studies import config as _config
 from pantobench.studies import identity as _identity
 from pantobench.studies.store import Store
@@ -144,7 +144,7 @@ class DaskExecutor:
             except (OSError, TimeoutError, ValueError) as exc:
                 raise InputError(f"cannot reach the Dask scheduler at {backend.address!r} "
                                  f"within {CONNECT_TIMEOUT_S:g} s: "
-                                 f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                                 f"{first_line(exc)}"
                                  ) from None
         else:
             import dask
@@ -207,7 +207,7 @@ class DaskExecutor:
                 raise InputError(
                     f"estimator {name!r} (registered at runtime from {cls.__module__}) cannot "
                     f"be shipped to the Dask workers ({type(exc).__name__}: "
-                    f"{str(exc).splitlines()[0] if str(exc) else ''}); install it as a plugin "
+                    f"{first_line(exc, '')}); install it as a plugin "
                     "or run with --serial") from None
 
     def close(self) -> None:
@@ -273,7 +273,7 @@ def _fit(spec: FitSpec, nominal) -> Fitted:
     try:
         est, _ = cached_fit(spec.cls, params, nominal, spec.dt, spec.sensor)
     except Exception as exc:  # reported as a failure of every row of this estimator
-        msg = str(exc).splitlines()[0] if str(exc) else ""
+        msg = first_line(exc, "")
         return Fitted(spec.label, spec.name, bool(tags["online"]), None,
                       error=f"fit raised {type(exc).__name__}: {msg}")
     return Fitted(spec.label, spec.name, bool(tags["online"]), est)

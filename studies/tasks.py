@@ -45,6 +45,7 @@ import numpy as np
 from pantobench.estimators.scoring import coverage, score_draw, variance_settled_time
 from pantobench.plant.drive import measure, window_start_s
 from pantobench.plant.pantograph import Pantograph
+from pantobench.plant.validate import first_line
 
 #: Score-column names of the keys of :func:`estimators.scoring.errors`.
 _ERRORS = {"nrmse_dynamic": "nrmse_dyn", "nrmse": "nrmse", "rmse": "rmse_N",
@@ -281,7 +282,7 @@ def _score_case(out: TaskResult, spec, ctx, case, data, coords, head_err, exampl
 
 
 def _fail(out: TaskResult, spec, coords, label, exc) -> None:
-    msg = str(exc).splitlines()[0] if str(exc) else ""
+    msg = first_line(exc, "")
     out.failures.append(coords | {"task_key": spec.key, "label": label,
                                   "message": f"{type(exc).__name__}: {msg}"})
 

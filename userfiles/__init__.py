@@ -38,7 +38,7 @@ import numpy as np
 from pantobench.plant import Pantograph
 from pantobench.plant.pantograph import preset_names
 from pantobench.plant.sensors import Accelerometer
-from pantobench.plant.validate import InputError
+from pantobench.plant.validate import InputError, first_line
 
 #: Standard gravity (m/s²), the factor of ``g=True`` (``--g``).
 G = 9.80665
@@ -349,7 +349,7 @@ def _read_csv_columns(path: Path) -> tuple[list[str], callable]:
     except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError,
             ValueError) as exc:
         raise InputError(f"cannot read {str(path)!r} as CSV: "
-                         f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                         f"{first_line(exc)}"
                          ) from None
 
     def load(cols):
@@ -361,7 +361,7 @@ def _read_csv_columns(path: Path) -> tuple[list[str], callable]:
                 frame = pd.read_csv(path, usecols=cols)
         except (OSError, UnicodeDecodeError, pd.errors.ParserError, ValueError) as exc:
             raise InputError(f"cannot read {str(path)!r} as CSV: "
-                             f"{str(exc).splitlines()[0]}") from None
+                             f"{first_line(exc)}") from None
         return {c: frame[c].to_numpy() for c in cols}
 
     return [str(c) for c in names], load
