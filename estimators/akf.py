@@ -64,89 +64,49 @@ record shorter than 1 s is refused.
 Offsets
 -------
 ``bias_corner`` (Hz) adds one random-walk offset state per channel
-(:mod:`estimators._kalman_model`: what is and is not identifiable), the
-offset estimated with the force. Off by default for this causal filter: at
-a switch-on it knows nothing of the offset, and in the first seconds an
-offset on the head channel is confounded with a slowly growing force, so
-the states remove any offset but about double the bias-free error on the
-study's records switched on 2 s before the window (the cost and the
-offsets' effect without them are printed by ``benchmarks/bench_bias.py``).
-De-bias a DC-coupled sensor at standstill (its mean at rest is its offset)
-or switch the states on for offsets of 0.5 m/s² and more. An AC-coupled
-sensor (``ac_order > 0``) has no offset; its coupling's states are in the
-model like the anti-alias filter's.
-
-References
-----------
-Lourens, E., Reynders, E., De Roeck, G., Degrande, G., Lombaert, G. (2012).
-An augmented Kalman filter for force identification in structural dynamics.
-Mechanical Systems and Signal Processing 27, 446-460.
-
-Naets, F., Cuadrado, J., Desmet, W. (2015). Stable force identification in
-structural dynamics using Kalman filtering and dummy-measurements.
-Mechanical Systems and Signal Processing 50-51, 235-248.
+(:mod:`pantobench.estimators._kalman_model`: what is and is not
+identifiable), the offset estimated with the force. Off by default for this
+causal filter: at a switch-on it knows nothing of the offset, and in the first
+seconds an offset on the head channel is confounded with a slowly growing
+force, so the states remove any offset but cost bias-free accuracy on records
+switched on shortly before the window (``benchmarks/bench_bias.py`` prints the
+cost and the offsets' effect without them). De-bias a DC-coupled sensor at
+standstill (its mean at rest is its offset) or switch the states on for large
+offsets. An AC-coupled sensor (``ac_order > 0``) has no offset; its
+coupling's states are in the model like the anti-alias filter's.
 
 Defaults
 --------
 ``force_rw_std = 50 N/sqrt(s)`` and ``dummy_std = 200 N / k_N`` (the
-deflection of the head suspension, stiffness ``k_N``, under 200 N): chosen on
+deflection of the head suspension, stiffness ``k_N``, under 200 N), chosen on
 the tuning records ``synthetic_training(model, 1e-3, seed=0, 1, 2)`` of the
-three presets (never the scoring seeds). Re-measured 2026-12-15 on those
-records as they now are (switched on in motion after a 5 s warm-up, scored
-after 2 s, unfiltered), with the wide prior, over ``force_rw_std`` 20, 50,
-100 N/sqrt(s) and dummy forces 50-400 N: mean dynamic NRMSE 0.047 at the
-defaults without a sensor (grid 0.046-0.084) and 0.109 told the default
-sensor (grid 0.103-0.147); the defaults are within 6 % of the grid's best in
-both, so they are kept. ``akf-rts`` on the same grid: 0.030 at the defaults,
-0.023 at its best (20 N/sqrt(s), 50 N), with or without the sensor. The
-mean error after the 2 s run-in stays below 1 N RMS at the defaults (0.71 N
-told the sensor, 0.75 N not). A 200 N equivalent is several times the
-force's standard deviation (25-40 N in EN 50367 terms), so the dummy only
-pins the drift the accelerations cannot see. Expressing the default through
-``k_N`` keeps it meaningful across presets whose head springs differ by a
-factor 44 (160 N/m in ``seed`` to 7000 N/m in ``benchmark-3mass``).
+three presets (never the scoring seeds), with and without a sensor. A 200 N
+equivalent is several times the force's standard deviation, so the dummy only pins the drift the
+accelerations cannot see; expressing it through ``k_N`` keeps it meaningful
+across presets whose head springs differ by a factor 44.
 
 The intensity follows the declared noise: the model's random-walk std is
 ``force_rw_std × σ / NOISE_REFERENCE``, ``σ`` the declared noise std (the
-data sheet's, or ``acc_noise_std``; the mean over the channels), so the
-ratio of force to measurement intensity, and with it the filter's
-bandwidth, is the one chosen on the 0.05 m/s² tuning records whatever the
-sensor. The random walk is a bandwidth knob, not a model of the force:
-told a 0.5 m/s² sensor with the intensity held fixed, the filter's gain fell
-with the larger R and it lagged (sensors study: 0.218 against 0.125 not
-told). Chosen on the tuning records ``synthetic_training(model, 1e-3,
-seed=0, 1, 2)`` of the three presets at 0.2 and 0.5 m/s², over the
-exponents 0, 1, 2 of ``σ / NOISE_REFERENCE`` in the intensity variance
-(std scaling 1, √, linear): linear was best on all six (``akf`` mean 0.130 /
-0.185 on ``seed`` against 0.157 / 0.251 held fixed) and neutral for
-``akf-rts`` (within 0.001). At the default sensor nothing changes.
+data sheet's, or ``acc_noise_std``; the mean over the channels), so the ratio
+of force to measurement intensity, and with it the filter's bandwidth, stays
+the one chosen at 0.05 m/s². The random walk is a bandwidth knob, not a model
+of the force: with the intensity held fixed, a noisier sensor lowers the gain
+and the filter lags. At the default sensor nothing changes.
 
-``tuning = "training"`` (the parameters as given). Measured with
-``benchmarks/bench_tuning.py`` (EN 50318 replay at 50 / 150 / 300 km/h,
-mid-run start, sensor told; 20 s synthetic 0.5-20 Hz and 0.3-5 Hz records):
-record tuning 0.332 / 0.115 / 0.084 / 0.085 / 0.062 against 0.352 / 0.112 /
-0.098 / 0.091 / 0.064 (``force_rw_std`` 15, 70, 179, 74, 27 N/sqrt(s), all
-interior), 2 % worse at 150 km/h, better elsewhere; on eight more draws of
-the synthetic records between 10 % better and 1 % worse; but on one other
-0.3-5 Hz draw the 1 s segment's lower intensity (22 N/sqrt(s)) made the
-filter lag, 0.081 against 0.042. It adds 0.09-0.21 s to a 20 s record, which
-the robustness study's budget does not hold. Record tuning stays an option.
+``tuning = "training"`` by default: record tuning helps on some records and
+makes the filter lag on others (a short segment can pick a low intensity),
+and it costs a tenth of a second or more per 20 s record
+(``benchmarks/bench_tuning.py``). It stays an option.
 
-Measured on the EN 50318 replay (``benchmarks/scenarios.py``, 250 / 300
-km/h, ``seed`` pantograph, default sensor): dynamic NRMSE 0.080 / 0.097 told
-the sensor, 0.100 / 0.121 not told; switched on 2 s before the report
-window the same within 0.002, mean errors within 1 N of the at-rest start's.
-What bounds it is causality: the anti-alias filter delays the measured
-accelerations by ``sensor.delay_s`` (1.66 ms at 1 kHz), and a causal
-estimate of the force at ``t`` has seen the head's response to it only
-through that lag. Measured on the same records: the estimate advanced by
-``delay_s`` scores 0.028 / 0.030, and the filter on accelerations sampled
-without an anti-alias filter (same noise) 0.022 / 0.021; the smoother
-(``akf-rts``), which sees the samples after ``t``, 0.004 / 0.002.
+What bounds the causal estimate is the anti-alias filter: it delays the
+measured accelerations by ``sensor.delay_s``, and a causal estimate of the
+force at ``t`` has seen the head's response only through that lag; the
+smoother ``akf-rts``, which sees the samples after ``t``, is not bound by it
+(``benchmarks/scenarios.py``).
 
-The oracle twin (:meth:`~estimators.base.ForceEstimator.with_model`) keeps
-``force_rw_std`` (and a given ``dummy_std``) and re-designs the filter on
-the given model; the default dummy, a force (``200 N / k_N``), is
+The oracle twin (:meth:`~pantobench.estimators.base.ForceEstimator.with_model`)
+keeps ``force_rw_std`` (and a given ``dummy_std``) and re-designs the filter
+on the given model; the default dummy, a force (``200 N / k_N``), is
 re-derived from that model's ``k_N``.
 
 What the variance is
@@ -155,22 +115,12 @@ What the variance is
 F0`` given the accelerations (and dummy zeros) up to sample k, under the
 model: the nominal pantograph taken as exact, the random-walk force of
 intensity ``force_rw_std²``, the wide prior at switch-on and white noise of
-the data-sheet level. It owns neither model error nor a wrong F0. Measured
-with ``benchmarks/bench_coverage.py`` (95 % coverage over the window, then
-after the variance settled within 10 % of its window minimum, then the
-error's RMS over the predicted σ there), on the ``seed`` / ``benchmark-3mass``
-conformance records (fitted without a sensor, after the 2 s run-in) and on
-the EN 50318 replay at 250 / 300 km/h with the exact model (told the
-sensor, switched on 2 s before the window): window 1.00 / 1.00 / 0.999 /
-0.976, after convergence 1.00 / 1.00 / 0.992 / 0.945, ratio 0.53 / 0.55 /
-0.80 / 0.97. Over-cautious, and why: the random walk puts its uncertainty at
-low frequency (a 1/f² spectrum) where the accelerations see nothing and the
-scored forces have no power (the conformance force is flat 0.3-20 Hz; the
-catenary force's mean is F0), so the slow part widens the band; the record
-whose force has the most power at low frequency relative to the random
-walk's (EN 50318 at 300 km/h) is the one in the target. Over a 20 s record
-σ falls from 28 N in the first second (the switch-on prior) to 4.4 N; in a
-window starting 2 s after the switch-on it is still above its steady state.
+the data-sheet level. It owns neither model error nor a wrong F0. The band is
+over-cautious on the scored forces (``benchmarks/bench_coverage.py``): the
+random walk puts its uncertainty at low frequency (a 1/f² spectrum), where
+the accelerations see nothing and the scored forces have little power, so
+the slow part widens the band. σ starts at the switch-on prior and falls to
+its steady state over the first seconds.
 
 Assumptions
 -----------
@@ -194,6 +144,23 @@ Known failure modes
   offset on the head channel enters the force estimate through the direct
   feedthrough (m_N times the bias) and as a growing trend until the dummy
   pulls it back (see Offsets).
+
+References
+----------
+Lourens, E., Reynders, E., De Roeck, G., Degrande, G., Lombaert, G. (2012).
+An augmented Kalman filter for force identification in structural dynamics.
+Mechanical Systems and Signal Processing 27, 446-460.
+
+Naets, F., Cuadrado, J., Desmet, W. (2015). Stable force identification in
+structural dynamics using Kalman filtering and dummy-measurements.
+Mechanical Systems and Signal Processing 50-51, 235-248.
+
+Examples
+--------
+>>> from pantobench.estimators import get
+>>> from pantobench.plant import Pantograph
+>>> est = get("akf")().fit(Pantograph.preset("seed"), 1e-3)   # doctest: +SKIP
+>>> result = est.estimate(accelerations)                       # doctest: +SKIP
 """
 
 from __future__ import annotations

@@ -38,82 +38,42 @@ gives poles with Re s < 0. The PSO searches the box ``freq_range`` (Hz) ×
 coinciding poles, failed or inaccurate placements and ill-conditioned gains
 get cost +inf.
 
-Defaults and why:
-``n_real = 2`` and ``damping_range = (0.05, 1.0)``: the best training costs
-put poles at or next to critically damped / coinciding real pairs (with a
-repeated pole the placed eigenvectors are fixed by the model instead of by the
-Tits–Yang robustness choice). The PSO's absorbing wall at ζ = 1 makes the
-critically damped double pole reachable; on ``en50318-2mass`` pure conjugate
-pairs (``n_real = 0``, ζ < 1) leave a dynamic NRMSE of about 0.8 against
-about 0.06 with these defaults. ``freq_range = (0.05, 200) Hz``: lower bounds
-(0.005 Hz) fit the 20 s training record better but generalised worse on the
-original comparison (slow error modes overfit the record's low-frequency
-content; not confirmed by the re-check below). Budget 30 x 40 =
-1200 evaluations: with 20 x 30 one seed in three stalled on ``en50318-2mass``.
+Defaults and why
+----------------
+- ``n_real = 2`` and ``damping_range = (0.05, 1.0)``: the best training costs
+  put poles at or next to critically damped / coinciding real pairs (with a
+  repeated pole the placed eigenvectors are fixed by the model instead of by
+  the Tits–Yang robustness choice), and the PSO's absorbing wall at ζ = 1
+  makes the critically damped double pole reachable. Pure conjugate pairs
+  (``n_real = 0``) fail on the 2-mass reference pantograph
+  (``en50318-2mass``) for most ``random_state`` on held-out records.
+- ``freq_range = (0.05, 200) Hz``: a lower bound fits the training record
+  better but does not score consistently better on held-out records; the
+  tuned poles sit inside the box, not on its edge (the PSO chooses them, not
+  the box). The conformance thresholds are measured with
+  this range.
+- Budget 30 x 40 = 1200 evaluations: smaller budgets stall on
+  ``en50318-2mass`` for some seeds. Fit time and throughput:
+  ``benchmarks/bench_pso.py``.
+- PSO rather than a hand-placed pattern: the useful pole sets are far from a
+  pattern (slow lightly damped pairs next to the model's zeros plus fast
+  reals); a Butterworth pattern at any single bandwidth scores no better than
+  the trivial ``P̂ = F0`` on held-out records and on the EN 50318 replay
+  (``benchmarks/scenarios.py`` scores the tuned observer).
 
-Records behind these choices: each PSO run tunes on its own training record,
+Each PSO run tunes on its own training record,
 ``synthetic_training(model, dt, seed=derived_seed(random_state, 0x4C50))``
-(20 s); the records the defaults were originally *compared* on are
-not recorded. Re-checked with ``random_state`` 0-2, scored on
-``synthetic_training`` seeds 0-2 (20 s, 1 kHz; never the conformance scoring
-seed 424242 nor the test seed 2024), dynamic NRMSE mean (min-max) over the
-9 runs x records of each preset:
-
-=======================  ===================  ===================  ===================
-setting                  seed                 benchmark-3mass      en50318-2mass
-=======================  ===================  ===================  ===================
-defaults                 0.063 (0.053-0.075)  0.194 (0.113-0.268)  0.059 (0.037-0.072)
-``n_real = 0``                                                     0.62 (0.04-1.00)
-freq_range from 0.005    0.069 (0.047-0.098)  0.194 (0.118-0.259)  0.038 (0.023-0.060)
-budget 20 x 30           0.062 (0.053-0.078)  0.204 (0.172-0.288)  0.22 (0.036-0.55)
-=======================  ===================  ===================  ===================
-
-Confirmed there: ``n_real = 0`` fails on ``en50318-2mass`` for two
-``random_state`` of three (0.79 and 1.00, the third 0.06); 20 x 30 stalls
-for one of three (0.51-0.55). *Not* confirmed there: the 0.005 Hz lower bound
-does fit the training records better (training cost 0.5-1.0 N against
-1.3-3.4 N on ``seed`` and ``en50318-2mass``) but scores the same on
-``benchmark-3mass``, slightly worse on ``seed`` and better on
-``en50318-2mass``; the default stays at 0.05 Hz (the conformance thresholds
-are measured with it), the choice is open.
-
-Re-tuned on mid-run records through the sensor
------------------------------------------------
-The training record now starts in motion (5 s warm-up, see
-:mod:`estimators.training`) and is measured through the ``sensor`` given to
-``fit``, so the objective punishes poles too slow to forget the unknown
-initial state. With the default sensor and ``random_state = 0`` the tuned
-poles (natural frequency Hz / damping) are: ``seed`` 0.35/0.08 (pair),
-0.12/0.59 (pair), 0.14/1 and 2.77/1 (reals); ``benchmark-3mass`` 0.20/0.29,
-0.37/0.48 (pairs), 2.81 and 0.27 (reals); ``en50318-2mass`` 0.10/0.29
-(pair), 11.0 and 11.0 (reals). None is on the ``freq_range`` box edge any
-more (before, 5 of 6 sat on 0.05 Hz: the search box, not the PSO, chose
-them), so the box stays. Fit times: ``benchmarks/bench_pso.py``.
-
-PSO against hand-placed poles, on held-out records
-(``synthetic_training`` seeds 100-102 through the default sensor, never
-tuned on; dynamic NRMSE after 2 s): PSO 0.122 / 0.253 / 0.068 (``seed`` /
-``benchmark-3mass`` / ``en50318-2mass``); a Butterworth pattern of 2N poles
-at the bandwidth best on the tuning seeds 0-2 (1-50 Hz tried; 3, 5 and
-3 Hz) scores 0.69 / 1.07 / 0.94 -- no better than the trivial P̂ = F0.
-PSO does beat the hand-placed poles: the useful pole sets are far from a
-pattern (slow lightly damped pairs next to the model's zeros plus fast
-reals). On the EN 50318 replay (``seed`` pantograph, default sensor) the
-same holds: PSO 0.077 / 0.060 against 0.74 / 0.67 (Butterworth at 3 Hz) and
-0.75 / 0.67 (open-loop poles with damping raised to 0.7) at 250 / 300 km/h.
+(20 s, starting in motion after a 5 s warm-up, see
+:mod:`pantobench.estimators.training`), measured through the ``sensor``
+given to ``fit``, so the objective punishes poles too slow to forget the
+unknown initial state.
 
 Unknown start: the observer starts at x̂ = 0 and forgets the switch-on state
 with its own poles; the PSO objective, computed on a record that starts in
-motion, decides how fast. Tried on the ``seed`` preset and rejected
-(held-out seeds 100-102, scored 2-4 s after a switch-on at 5 s): the
-objective on 5 s segments each restarted from zero (dynamic RMSE: poles on
-the 0.05 Hz edge and a 20 N mean error; total RMSE: no change), the total
-RMSE over the record (worse: 0.20 against 0.16 overall), and the
-least-squares start of ``uio`` over the modes slower than 2 s (on seeds
-0-2, same window; mixed: 0.13 -> 0.38 on ``seed``, 0.63 -> 0.30 on
-``benchmark-3mass``): the error after a
-mid-run start is not mainly a decaying initial state but the observer's
-force-driven error, which no start-up fit removes.
+motion, decides how fast. Restarted-segment objectives and a least-squares
+start (as in ``uio``) do not help: the error after a mid-run start is not
+mainly a decaying initial state but the observer's force-driven error, which
+no start-up fit removes.
 
 The sensor
 ----------
@@ -130,9 +90,8 @@ the Tits–Yang algorithm, i.e. the routine ``control.place`` wraps
 (``scipy.signal.place_poles(method="YT")``), with the robustness iterations
 capped at :data:`~estimators._lti.YT_MAXITER`: ``control.place`` runs 30
 iterations, which for complex pole sets rarely meet its tolerance and cost
-up to ~5x more per candidate (measured 45 ms against 9 ms on
-``benchmark-3mass``), while the gains differ by < 1e-3 relative (checked in
-the tests). If YT refuses or misses, ``control.place_acker`` on a single
+several times more per candidate, while the gains differ by < 1e-3 relative
+(tested). If YT refuses or misses, ``control.place_acker`` on a single
 combined output is the fallback. Every gain is verified: the eigenvalues of
 ``A - LC`` must match the requested poles (assignment-matched, relative error
 <= :data:`~estimators._lti.POLE_RTOL`), ``||L||`` <=
@@ -148,9 +107,9 @@ and all placeable observers are simulated in one compiled pass
 (:mod:`estimators._observer_kernel`). The fitted poles' gain ``gain_`` is
 then placed by :func:`estimators._yt.place_poles_yt`, SciPy's arithmetic bit
 for bit. The change of the search's placement can alter a comparison between
-two candidates only when their costs tie to within that round-off; on the
-three presets with ``random_state = 0`` and in ``tests/test_pso.py`` the
-fitted poles are bit-identical to the search with SciPy's placement.
+two candidates only when their costs tie to within that round-off; the
+fitted poles are bit-identical to the search with SciPy's placement
+(tested, ``tests/test_pso.py``).
 
 Discretisation
 --------------
@@ -176,12 +135,11 @@ Assumptions and known failure modes
 - P is an *unmodelled disturbance*: ``e' = (A - LC) e + (B - LD) P``. No
   stable L makes ``B - LD`` vanish (the invariant zeros at s = 0 forbid it),
   so PSO can only pick a band-pass compromise; the error is concentrated at
-  low frequency and varies strongly from record to record (nominal dynamic
-  NRMSE 0.07-0.28 across presets and scoring records, against ~0.1 for the
-  decoupling estimators ``uio``/``jis``).
+  low frequency and varies strongly from record to record, and is larger
+  than that of the decoupling estimators ``uio``/``jis``
+  (``tests/test_observers.py`` holds the thresholds).
 - The objective is rugged (narrow valleys where poles coincide), so the
-  result depends on ``random_state`` and small budgets can stall (measured:
-  NRMSE 0.83 on ``en50318-2mass`` for one seed in three with 16 x 12).
+  result depends on ``random_state`` and small budgets can stall.
 - The mean force is invisible in accelerations; it comes only from F0.
 - Model error: above the head resonance P ≈ -m_N a_N, so a relative error
   in m_N shows up one to one in the force.
@@ -468,6 +426,22 @@ class LuenbergerPSO(ForceEstimator):
     lead_alpha_ : float
         Coefficient of the anti-alias lag compensation applied to the
         accelerations (:mod:`estimators._lag`); 0 without a sensor.
+
+    References
+    ----------
+    Luenberger, D. G. (1971). An introduction to observers. IEEE Transactions
+    on Automatic Control 16(6), 596-602.
+
+    Kennedy, J., Eberhart, R. (1995). Particle swarm optimization. Proc. IEEE
+    International Conference on Neural Networks, 1942-1948.
+
+    Examples
+    --------
+    >>> from pantobench.estimators import get
+    >>> from pantobench.plant import Pantograph
+    >>> from pantobench.plant.sensors import Accelerometer
+    >>> est = get("luenberger-pso")(random_state=0)
+    >>> est = est.fit(Pantograph.preset("seed"), 1e-3, sensor=Accelerometer())  # doctest: +SKIP
     """
 
     tags = {
