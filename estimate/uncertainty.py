@@ -210,64 +210,6 @@ def table(uruns: list[UncertainRun]):
     return pd.DataFrame(rows)
 
 
-def render_page(job, uruns: list[UncertainRun], frame, count: int, seed: int, source: str) -> str:
-    """``uncertainty.html``: the interval table and each estimator's band over time.
-
-    Parameters
-    ----------
-    job : studies.estimate.Job
-        For the time axis and the window.
-    uruns : list of UncertainRun
-        The draws.
-    frame : pandas.DataFrame
-        :func:`table`.
-    count, seed : int
-        Draws and their seed, for the text.
-    source : str
-        Where the uncertainty came from.
-
-    Returns
-    -------
-    str
-    """
-    import html
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    from pantobench.reporting.calibration_page import png_uri
-
-    t = job.recording.t
-    step = max(1, t.size // 20_000)  # a drawn line of millions of points only shows ink
-    fig = Figure(figsize=(9.0, 1.9 * len(uruns) + 0.6))
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(len(uruns), 1, squeeze=False, sharex=True)[:, 0]
-    for ax, u in zip(axes, uruns, strict=True):
-        half = np.median(u.band_hi - u.band_lo) / 2
-        ax.fill_between(t[::step], u.band_lo[::step], u.band_hi[::step], color="tab:orange",
-                        alpha=0.5, lw=0, label=f"95 % model band (median ±{half:.3g} N)")
-        ax.plot(t[::step], (u.band_lo[::step] + u.band_hi[::step]) / 2, lw=0.6,
-                color="tab:blue", label="nominal model")
-        ax.set_ylabel(f"{u.name}\nforce (N)", fontsize=8)
-        ax.legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("time (s)")
-    body = frame.to_html(index=False, float_format=lambda v: f"{v:.2f}")
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>model uncertainty</title>
-<style>body{{font-family:sans-serif;max-width:60em;margin:auto}}table{{border-collapse:collapse}}
-td,th{{border:1px solid #bbb;padding:2px 6px}}img{{max-width:100%}}</style></head><body>
-<h1>Estimates under model uncertainty</h1>
-<p>Pantograph uncertainty from <code>{html.escape(source)}</code>: {count} models drawn
-(seed {seed}, the same for every estimator), each estimator re-fitted on each. Intervals:
-nominal estimate ± t(0.975, {count - 1}) × the standard deviation over the draws. A figure is
-<em>model dominated</em> when that half-width exceeds the spread of the figure across the
-estimators: their agreement then says nothing about the model error. Statistics after the
-20 Hz low-pass over {job.window_s[0]:g}–{job.window_s[1]:g} s.</p>
-{body}
-<h2>Band over time</h2><p><img alt="bands" src="{png_uri(fig)}"></p></body></html>
-"""
-
-
 def write(job, uruns, count: int, seed: int, source: str) -> list[Path]:
     """Write ``uncertainty.csv`` and ``uncertainty.html`` atomically into ``job.out``.
 
@@ -287,6 +229,7 @@ def write(job, uruns, count: int, seed: int, source: str) -> list[Path]:
     list of Path
     """
     from pantobench.plant.io import atomic_write
+    from pantobench.reporting.uncertainty_page import render_page
 
     frame = table(uruns)
     page = render_page(job, uruns, frame, count, seed, source)

@@ -27,20 +27,12 @@ measurement (checked in the tests by the PBH rank at every eigenvalue).
 
 Why the dummy anyway: observable is not well determined. The force's slow
 part reaches the accelerations through a double zero at s = 0, and the
-Matérn prior leaves it free (flat power below ``1/ℓ``), so the smoothed
-estimate wandered slowly: on the EN 50318 replay at 300 km/h (``seed``,
-switched on 2 s before the window, ℓ and σ_f fixed at the 1 kHz fit) the
-window error was almost all a linear trend (1.24 N of std, 0.08 N
-detrended). The wander grew with the sample rate — dynamic NRMSE 0.036 /
-0.100 / 0.187 at 1 / 2 / 5 kHz with the hyperparameters held fixed (0.132
-at 5 kHz with its own fit), the fast path equal to filterpy's loop there to
-1e-8 N — so neither the per-rate fit nor the discretisation (exact) nor
-the training record was the cause: a finer sampling weighs the mid-band
-accelerations more and the free slow part less. ``akf-rts`` on the same
-records did not move (0.0033 / 0.0035 / 0.0031): its dummy pins the slow
-part. With the same dummy row in the smoother (``dummy_force``, 200 N /
-``k_N`` as ``akf``; not in the likelihood, whose pair needs none) gplfm
-scored 0.0043 / 0.0036 / 0.0018 at 1 / 2 / 5 kHz.
+Matérn prior leaves it free (flat power below ``1/ℓ``), so without a dummy
+the smoothed estimate wanders slowly (a nearly linear trend over the window),
+the more so the higher the sample rate: a finer sampling weighs the mid-band
+accelerations more and the free slow part less. The same dummy row as
+``akf`` (``dummy_force``, 200 N / ``k_N``) pins the slow part in the
+smoother; it is not in the likelihood, whose pair needs none.
 
 The hyperparameters ``(ℓ, σ_f)`` are fitted by maximum likelihood on a
 training record: the exact innovation log-likelihood of the accelerations
@@ -73,24 +65,16 @@ plus a closed-form correction for the prior (``method="fast"``, see
 :mod:`estimators._kalman_smoother`); ``method="filterpy"`` runs filterpy's
 loop from the same prior and ``rts_smoother`` on the same model.
 
-Without the dummy row and the offset states (the design before them),
-measured on the EN 50318 replay (``benchmarks/scenarios.py``, 250 / 300
-km/h, ``seed`` pantograph, default sensor): dynamic NRMSE 0.031 / 0.022 told
-the sensor, 0.100 / 0.120 not told; switched on 2 s before the report window
-0.053 / 0.048. ``benchmarks/bench_bias.py`` measures the present design.
-
 Offsets
 -------
 By default (``bias_corner = 0.03`` Hz) the model carries one random-walk
-offset state per channel, as ``akf-rts`` (:mod:`estimators._kalman_model`
+offset state per channel, as ``akf-rts`` (:mod:`pantobench.estimators._kalman_model`
 says what is identifiable); the hyperparameters are fitted by the
-likelihood of the same model. With the dummy row the offsets' price on
-clean records is small (on the study's records switched on 2 s before the
-window: 1.1x at 100 and 300 km/h, 2.6x at 200 km/h where the bias-free
-error is 0.006), against 20-400x that a 0.1-0.5 m/s² offset costs without
-the states; a bias walk faster than the 0.03 Hz bandwidth follows
-(``benchmarks/bench_bias.py`` prints all of it). An AC-coupled sensor: no
-offset states, the coupling's states.
+likelihood of the same model. With the dummy row the offsets' price on clean
+records is small against what an unmodelled offset of a few tenths of a m/s²
+costs without the states (``benchmarks/bench_bias.py`` measures both, and a
+bias walk beyond the 0.03 Hz bandwidth). An AC-coupled sensor:
+no offset states, the coupling's states.
 
 References
 ----------
@@ -104,34 +88,23 @@ to temporal Gaussian process regression models. IEEE MLSP 2010.
 Defaults
 --------
 ``nu = 5/2``: the contact force is band-limited (no power above the dropper
-and span harmonics), so a twice-differentiable prior fits it better: on the
-training record its maximised log-likelihood exceeds that of 3/2 by about
-3000 on every preset, and its mean dynamic NRMSE on the tuning records
-(seeds 0, 1, 2; measured with the at-rest records and the steady-state prior
-of the previous design) is lower (seed 0.093 vs 0.105, benchmark-3mass
-0.068 vs 0.076, en50318-2mass 0.035 vs 0.037). With the default sensor and
-the records switched on in motion the fit on ``seed`` gives ``ℓ = 0.057 s``,
-``σ_f = 77 N`` (62 likelihood evaluations). ``acc_noise_std = None``: the
-noise is the sensor's, a property of the sensor and not of the force.
-``training_seed = 2019`` (the year of the reference) is distinct from every
-scoring seed.
+and span harmonics), so a twice-differentiable prior fits it better: its
+maximised log-likelihood on the training record exceeds that of 3/2 on every
+preset, and it scores better on the tuning records (seeds 0, 1, 2).
+``acc_noise_std = None``: the noise is the sensor's, a property of the sensor
+and not of the force. ``training_seed = 2019`` (the year of the reference) is
+distinct from every scoring seed.
 
-``tuning = "training"``: measured with ``benchmarks/bench_tuning.py``
-(EN 50318 replay at 50 / 150 / 300 km/h, mid-run start, sensor told; 20 s
-synthetic records with flat 0.5-20 Hz and 0.3-5 Hz force spectra), record
-tuning scores dynamic NRMSE 0.273 / 0.029 / 0.0029 / 0.016 / 0.044 against
-0.270 / 0.018 / 0.048 / 0.016 / 0.014 for training: 16 times better at
-300 km/h (ℓ = 0.012 s there), 57 % and 210 % worse at 150 km/h and on the
-0.3-5 Hz record. The maxima are interior on every record (the capped search
-and the uncapped maximum alike), so the surface is sane; the likelihood is
-simply not the score: accelerations weigh the force by what the pantograph
-passes to them (high frequencies), the NRMSE by its own power (low
-frequencies), and the slow wander the Matérn prior causes is invisible to
-the likelihood. Record tuning adds 0.18-0.30 s to a 20 s record at 1 kHz
-(two runs on a shared 2-core machine).
+``tuning = "training"`` by default: record tuning is much better on some
+records and much worse on others (``benchmarks/bench_tuning.py``). The maxima
+are interior, so the likelihood surface is sane; the likelihood is simply not
+the score: accelerations weigh the force by what the pantograph passes to
+them (high frequencies), the NRMSE by its own power (low frequencies), and
+the slow wander the Matérn prior causes is invisible to the likelihood.
+Record tuning also adds a few tenths of a second to a 20 s record.
 
-The oracle twin (:meth:`~estimators.base.ForceEstimator.with_model`) keeps
-the fitted ``(ℓ, σ_f)`` (learned on the training record of the nominal
+The oracle twin (:meth:`~pantobench.estimators.base.ForceEstimator.with_model`)
+keeps the fitted ``(ℓ, σ_f)`` (learned on the training record of the nominal
 model) and re-designs the joint model, prior and smoother on the given model.
 
 What the variance is
@@ -139,21 +112,17 @@ What the variance is
 ``Estimate.variance`` is the smoothed posterior variance of ``p_k = P_k -
 F0`` given the whole record, under the model: nominal pantograph exact, the
 Matérn force with the fitted ``(ℓ, σ_f)``, its stationary prior at the
-switch-on, data-sheet noise. Measured with ``benchmarks/bench_coverage.py``
-on the ``seed`` / ``benchmark-3mass`` conformance records and the EN 50318
-replay at 250 / 300 km/h with the exact model: 95 % coverage 1.00 on all
-four, over the window and after the variance settled; the error's RMS is
-0.17 / 0.17 / 0.31 / 0.43 of the predicted σ. Over-cautious, and why: the
-Matérn prior's spectrum is flat below ``1/ℓ``, so much of its σ_f² lies at
-0.02-0.3 Hz, which the accelerations cannot see (double zero at s = 0) and
-the posterior therefore keeps, while the scored forces have no power there
-(first known failure mode below). The formula itself is right: on eight 20 s
-records drawn from its own model (Matérn 5/2, ℓ = 0.057 s, σ_f = 30 N,
-through ``seed``, 0.05 m/s² noise; ``tests/test_coverage.py``) the error
-variance is 0.92 of the predicted one and the coverage 0.84-1.00 per record
-(mean 0.98). Under that model almost all of the error variance lies below
-0.5 Hz (99.8 % on one such record), so one record's coverage rests on a
-handful of independent excursions: read it over many draws.
+switch-on, data-sheet noise. On the scored forces the band is over-cautious
+(``benchmarks/bench_coverage.py``): the Matérn prior's spectrum is flat below
+``1/ℓ``, so much of its σ_f² lies at 0.02-0.3 Hz, which the accelerations
+cannot see (double zero at s = 0) and the posterior therefore keeps, while
+the scored forces have no power there (first known failure mode below). The
+formula itself is right: on eight 20 s records drawn from its own model
+(Matérn 5/2 through ``seed``, 0.05 m/s² noise) the error variance matches
+the predicted one to within 30 % and the mean coverage is above 0.9
+(tested, ``tests/test_coverage.py``). Under that model almost all of the
+error variance lies below 0.5 Hz, so one record's coverage rests on a handful
+of independent excursions: read it over many draws.
 
 Assumptions
 -----------
@@ -171,17 +140,14 @@ Known failure modes
   wander of the estimate (a few N). Linear trends are as invisible as the
   mean (double zero at s = 0). A record switched on in motion has no
   start-up transient to reveal the slow part of the force, so the wander
-  is larger near the start (EN 50318 replay: 0.053 / 0.048 against
-  0.031 / 0.022 from rest, window 2 s after the switch-on).
+  is larger near the start.
 - Maximum likelihood tunes to the training record: a force spectrum that
   differs (another speed, another catenary) makes the prior wrong.
   ``tuning="record"`` fits the record itself, but by the likelihood of its
   accelerations, which can prefer a prior that scores worse (see Defaults).
-  Neither tuning closes the gap to ``akf-rts`` on a flat 0.5-20 Hz force
-  (20 s synthetic draws: 0.050 / 0.069 against 0.016 / 0.022): the error is
-  all below 0.5 Hz (1.23 of 1.23 N RMS, 1.63 of 1.64 N), the slow wander
-  above, which the accelerations, and so the likelihood, cannot see; a
-  prior with less power below the band would.
+  Neither tuning closes the gap to ``akf-rts`` on a flat 0.5-20 Hz force:
+  the error is the slow wander below 0.5 Hz, which the accelerations, and so
+  the likelihood, cannot see; a prior with less power below the band would.
 - Model errors, head mass above all, bias the force above the head-suspension
   resonance one for one.
 """
@@ -376,6 +342,14 @@ class GaussianProcessLatentForce(ForceEstimator):
         Steady-state design.
     augmented_ : estimators.akf.AugmentedModel
         The joint pantograph + GP model.
+
+    Examples
+    --------
+    >>> from pantobench.estimators import get
+    >>> from pantobench.plant import Pantograph
+    >>> from pantobench.plant.sensors import Accelerometer
+    >>> est = get("gplfm")()
+    >>> est = est.fit(Pantograph.preset("seed"), 1e-3, sensor=Accelerometer())  # doctest: +SKIP
     """
 
     tags = {

@@ -10,32 +10,18 @@ Fisher information says the test cannot identify first.
 
 from __future__ import annotations
 
-import base64
-import html
-import io
-
 import numpy as np
 
 from pantobench.calibration.identify import Z95, Calibration, parameter_names, parameter_vector
+from pantobench.reporting.render import data_uri, environment, figure, plain_text
 
 _UNITS = {"m": "kg", "k": "N/m", "c": "N s/m"}
 
 
-def png_uri(fig) -> str:
-    """A matplotlib Figure as a ``data:image/png;base64`` URI (no timestamp: reproducible)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None}, bbox_inches="tight")
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
-
-
+@plain_text
 def _figures(cal: Calibration) -> list[str]:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     f, h, fit, sd = cal.frf.f_hz, cal.frf.h, cal.fitted, cal.frf.h_std
-    fig = Figure(figsize=(9.0, 6.0))
-    FigureCanvasAgg(fig)
-    ax = fig.subplots(2, 2, squeeze=False, sharex=True)
+    fig, ax = figure(9.0, 6.0, 2, 2, sharex=True)
     for c, label in enumerate(("frame-side mass", "head")):
         a = ax[0, c]
         a.fill_between(f, np.abs(h[:, c]) - 2 * sd[:, c], np.abs(h[:, c]) + 2 * sd[:, c],
@@ -50,10 +36,8 @@ def _figures(cal: Calibration) -> list[str]:
         b.semilogx(f, np.degrees(np.angle(fit[:, c])), "-", lw=1)
         b.set_ylabel("phase (°)")
         b.set_xlabel("frequency (Hz)")
-    out = [png_uri(fig)]
-    fig = Figure(figsize=(9.0, 2.8))
-    FigureCanvasAgg(fig)
-    ax = fig.subplots(1, 2, squeeze=False)
+    out = [data_uri(fig, dpi=100)]
+    fig, ax = figure(9.0, 2.8, 1, 2)
     resid = (h - fit) / np.where(sd > 0, sd, np.inf)
     for c, label in enumerate(("frame-side mass", "head")):
         a = ax[0, c]
@@ -64,7 +48,7 @@ def _figures(cal: Calibration) -> list[str]:
         a.set_title(f"(measured - fitted) / σ, {label}")
         a.set_xlabel("frequency (Hz)")
         a.legend(fontsize=7)
-    out.append(png_uri(fig))
+    out.append(data_uri(fig, dpi=100))
     return out
 
 
@@ -97,13 +81,13 @@ def parameter_rows(cal: Calibration) -> list[dict]:
     return rows
 
 
-def _row(r: dict) -> str:
-    std = "" if np.isnan(r["rel_std"]) else f"{r['rel_std']:.3%}"
-    ci = "" if np.isnan(r["lo95"]) else f"{r['lo95']:.6g} – {r['hi95']:.6g}"
-    cls = "" if r["status"] == "identified" else " class='warn'"
-    return (f"<tr><td>{r['parameter']}</td><td>{r['unit']}</td><td>{r['start']:.6g}</td>"
-            f"<td>{r['value']:.6g}</td><td>{std}</td><td>{ci}</td>"
-            f"<td{cls}>{r['status']}</td></tr>")
+def _display(r: dict) -> dict:
+    """A parameter row as the page prints it."""
+    return {"parameter": r["parameter"], "unit": r["unit"], "start": f"{r['start']:.6g}",
+            "value": f"{r['value']:.6g}",
+            "std": "" if np.isnan(r["rel_std"]) else f"{r['rel_std']:.3%}",
+            "ci": "" if np.isnan(r["lo95"]) else f"{r['lo95']:.6g} – {r['hi95']:.6g}",
+            "status": r["status"], "warn": r["status"] != "identified"}
 
 
 def render_page(cal: Calibration, source: str, versions: dict | None = None) -> str:
@@ -122,36 +106,16 @@ def render_page(cal: Calibration, source: str, versions: dict | None = None) -> 
     -------
     str
     """
-    esc = html.escape
-    rows = "".join(_row(r) for r in parameter_rows(cal))
-    warn = "".join(f"<li>{esc(w)}</li>" for w in cal.warnings) or "<li>none</li>"
-    figs = "".join(f"<p><img alt='figure' src='{uri}'></p>" for uri in _figures(cal))
     lc = cal.load_cell
-    lc_text = (f"Butterworth order {lc.order} at {lc.cutoff_hz:g} Hz" if lc and lc.order
-               else "no filter")
     meta = (f"{cal.frf.f_hz.size} lines from {cal.frf.f_hz[0]:g} to {cal.frf.f_hz[-1]:g} Hz, "
             f"{cal.frf.periods} periods averaged ({cal.discard} discarded for the transient), "
             f"noise covariance with {cal.frf.dof} degrees of freedom per line; reduced χ² "
             f"{cal.chi2_red:.3f}; {cal.nfev} evaluations of the last fit")
-    ver = ", ".join(f"{k} {esc(v)}" for k, v in (versions or {}).items())
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>calibration of {esc(cal.start.name)}</title>
-<style>body{{font-family:sans-serif;max-width:60em;margin:auto}}table{{border-collapse:collapse}}
-td,th{{border:1px solid #bbb;padding:2px 6px;text-align:right}}.warn{{color:#a00}}
-img{{max-width:100%}}</style></head><body>
-<h1>Rig calibration: {esc(cal.pantograph.name)}</h1>
-<p>Rig record <code>{esc(source)}</code>; start model <code>{esc(cal.start.name)}</code>;
-accelerometer anti-alias filter: Butterworth order {cal.sensor.aa_order} at
-{cal.sensor.cutoff_hz:g} Hz; load cell: {lc_text}. Frequency-domain errors-in-variables fit:
-{meta}.</p>
-<h2>Warnings</h2><ul class="warn">{warn}</ul>
-<h2>Parameters</h2>
-<table><tr><th>parameter</th><th>unit</th><th>start</th><th>identified</th>
-<th>relative std</th><th>95 % interval</th><th>status</th></tr>{rows}</table>
-<p>Intervals are value·exp(±1.96 σ) with σ the standard deviation of the parameter's
-logarithm from the inverse Fisher information (scaled by χ² when above 1). The static force
-is not seen by a dynamic test and is kept from the start model:
-{cal.pantograph.static_force:g} N.</p>
-<h2>Frequency responses</h2>{figs}
-<p style="font-size:small">{ver}</p></body></html>
-"""
+    return environment().get_template("calibration.html.j2").render(
+        name=cal.pantograph.name, start_name=cal.start.name, source=source,
+        antialias=f"Butterworth order {cal.sensor.aa_order} at {cal.sensor.cutoff_hz:g} Hz",
+        load_cell=(f"Butterworth order {lc.order} at {lc.cutoff_hz:g} Hz" if lc and lc.order
+                   else "no filter"),
+        meta=meta, warnings=list(cal.warnings), rows=[_display(r) for r in parameter_rows(cal)],
+        static_force=f"{cal.pantograph.static_force:g}", figures=_figures(cal),
+        versions=", ".join(f"{k} {v}" for k, v in (versions or {}).items()))

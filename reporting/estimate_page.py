@@ -16,9 +16,9 @@ as in :class:`pantobench.estimate.EstimatorRun`.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
+
+from pantobench.reporting.render import data_uri, environment, figure, plain_text, styled_table
 
 #: Records up to this many samples are drawn sample by sample; longer ones as
 #: statistics over bins (a line of millions of points only shows ink).
@@ -30,23 +30,8 @@ ZOOM_S = 5.0
 _DPI = 100
 
 
-def _png(fig) -> str:
-    """A matplotlib Figure as a ``data:image/png;base64`` URI (no timestamp: reproducible)."""
-    import base64
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=_DPI, metadata={"Software": None}, bbox_inches="tight")
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
-
-
 def _figure(rows: int = 1, cols: int = 1, size=(9.0, 3.2)):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=size)
-    FigureCanvasAgg(fig)
-    return fig, fig.subplots(rows, cols, squeeze=False)
+    return figure(size[0], size[1], rows, cols, layout="tight")
 
 
 def filtered_forces(runs: list, dt: float) -> np.ndarray:
@@ -137,6 +122,7 @@ def _bins(t: np.ndarray, x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarr
     return t[: nb * m].reshape(nb, m).mean(axis=1), x[: nb * m].reshape(nb, m, -1), m * dt
 
 
+@plain_text
 def _fig_series(t, filtered, names, window, dt) -> str:
     fig, ax = _figure(2, 1, (9.0, 6.0))
     zoom = window & (t <= t[window][0] + ZOOM_S)
@@ -159,10 +145,10 @@ def _fig_series(t, filtered, names, window, dt) -> str:
         a.set_xlabel("t (s)")
         a.grid(alpha=0.3)
     ax[0, 0].legend(fontsize=8, ncol=min(4, len(names)))
-    fig.tight_layout()
-    return _png(fig)
+    return data_uri(fig, dpi=_DPI)
 
 
+@plain_text
 def _fig_histograms(filtered, names, window) -> str:
     fig, ax = _figure(size=(9.0, 3.2))
     lo = min(filtered[window, j].min() for j in range(len(names)))
@@ -175,9 +161,10 @@ def _fig_histograms(filtered, names, window) -> str:
     ax[0, 0].set_ylabel("density (1/N)")
     ax[0, 0].legend(fontsize=8)
     ax[0, 0].grid(alpha=0.3)
-    return _png(fig)
+    return data_uri(fig, dpi=_DPI)
 
 
+@plain_text
 def _fig_matrices(rms, corr, names) -> str | None:
     if len(names) < 2:
         return None
@@ -190,10 +177,10 @@ def _fig_matrices(rms, corr, names) -> str | None:
     sns.heatmap(corr, annot=True, fmt=".3f", xticklabels=names, yticklabels=names,
                 cmap="vlag", vmin=-1, vmax=1, ax=ax[0, 1])
     ax[0, 1].set_title("correlation")
-    fig.tight_layout()
-    return _png(fig)
+    return data_uri(fig, dpi=_DPI)
 
 
+@plain_text
 def _fig_spread(t, filtered, names, dt) -> str | None:
     if len(names) < 2:
         return None
@@ -218,22 +205,14 @@ def _fig_spread(t, filtered, names, dt) -> str | None:
     for a in ax[:, 0]:
         a.set_xlabel("t (s)")
         a.grid(alpha=0.3)
-    fig.tight_layout()
-    return _png(fig)
+    return data_uri(fig, dpi=_DPI)
 
 
-def _styled(frame, uuid: str, digits: int = 2) -> str:
-    """A DataFrame as escaped Styler HTML (numbers rounded, no index; fixed ids: reproducible)."""
-    return (frame.style.set_uuid(uuid).format(precision=digits, escape="html")
-            .hide(axis="index").to_html())
-
-
-def _matrix_table(values, names, uuid: str, digits: int) -> str:
+def _matrix_table(values, names, uuid: str, digits: int):
     import pandas as pd
 
-    frame = pd.DataFrame(values, index=names, columns=names)
-    return (frame.style.set_uuid(uuid).format(precision=digits, escape="html")
-            .format_index(escape="html", axis=0).format_index(escape="html", axis=1).to_html())
+    return styled_table(pd.DataFrame(values, index=names, columns=names), uuid, digits,
+                        index=True)
 
 
 def _estimator_rows(runs: list) -> list[dict]:
@@ -287,19 +266,14 @@ def render_report(job, runs: list, stats, versions: dict) -> str:
     str
         HTML with no external reference (figures are ``data:`` URIs, CSS inline).
     """
-    import jinja2
-
     names = [r.name for r in runs]
     t = job.recording.t
     filtered = filtered_forces(runs, job.dt)
     rms, corr = disagreement(filtered, job.window)
-    env = jinja2.Environment(
-        loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),
-        autoescape=True, undefined=jinja2.StrictUndefined)
     keep = [c for c in stats.columns if c != "prior_force_N"]
-    return env.get_template("estimate.html.j2").render(
+    return environment().get_template("estimate.html.j2").render(
         inputs=_inputs(job), notes=job.notes, estimators=_estimator_rows(runs),
-        statistics=_styled(stats[keep], "stats"), versions=versions,
+        statistics=styled_table(stats[keep], "stats"), versions=versions,
         rms_table=_matrix_table(rms, names, "rms", 2) if len(names) > 1 else None,
         corr_table=_matrix_table(corr, names, "corr", 3) if len(names) > 1 else None,
         fig_series=_fig_series(t, filtered, names, job.window, job.dt),
