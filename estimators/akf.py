@@ -51,15 +51,11 @@ and benchmarks). The estimate is causal.
 
 ``tuning="record"`` sets ``force_rw_std`` by maximum likelihood of the
 accelerations of the record's first ``tuning_segment_s`` seconds (default
-1 s) under :func:`likelihood_model` (the dummy row is not data, so it is
-left out of the likelihood), from the parameter's value: a grid of it times
-1/4, 1 and 4, then L-BFGS-B, stopped after exactly
-:data:`RECORD_MAX_EVALUATIONS` = 12 likelihoods (bounds
-:data:`RW_BOUNDS`; a maximum on one warns once, naming it). The estimate
-after the segment is causal; before the segment's end it depends on the
-whole segment through the tuned intensity (the conformance causality check,
-which changes a 3 s record after 1.5 s, passes with the 1 s default). A
-record shorter than 1 s is refused.
+1 s) under :func:`likelihood_model` (:meth:`AugmentedKalmanFilter.tune`).
+The estimate after the segment is causal; before the segment's end it
+depends on the whole segment through the tuned intensity (the conformance
+causality check, which changes a 3 s record after 1.5 s, passes with the 1 s
+default). A record shorter than 1 s is refused.
 
 Offsets
 -------
@@ -195,7 +191,7 @@ NOISE_REFERENCE = DEFAULT_NOISE_RMS
 DUMMY_FORCE = 200.0
 #: Std of the force deviation in the wide prior of the first sample (N): the
 #: contact force's std in operation is 26-40 N (EN 50318:2002 bands at 250 and
-#: 300 km/h; 27.1 and 34.7 N in the README's validation table); 50 N covers it.
+#: 300 km/h); 50 N covers it.
 PRIOR_FORCE_STD = 50.0
 
 

@@ -9,21 +9,17 @@ studies store's shape and returns ``None`` when it has nothing to draw.
 
 from __future__ import annotations
 
-import base64
-import functools
-import io
 import warnings
 
-import matplotlib
 import numpy as np
 import pandas as pd
 import seaborn as sns
 from matplotlib import MatplotlibDeprecationWarning
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullLocator
 
 from pantobench.estimators.scoring import lowpass
+from pantobench.reporting.render import data_uri, figure
+from pantobench.reporting.render import plain_text as _plain_text
 from pantobench.reporting.study.spectra import MIN_COHERENCE, transfer_magnitude
 from pantobench.reporting.study.tables import HEADLINE, per_label
 
@@ -32,38 +28,6 @@ DPI = 90
 #: Gain axis of the |P̂/P| figure (the caption says it is clipped there).
 GAIN_LIMITS = (0.2, 5.0)
 _LABEL = "dynamic NRMSE"
-
-
-def _plain_text(draw):
-    """Draw with mathtext off: labels come from plugins and ``$`` must print as ``$``."""
-    @functools.wraps(draw)
-    def wrapper(*args, **kwargs):
-        with matplotlib.rc_context({"text.parse_math": False}):
-            return draw(*args, **kwargs)
-    return wrapper
-
-
-def _figure(width: float, height: float, nrows: int = 1, ncols: int = 1, **kw):
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
-    return fig, axes
-
-
-def data_uri(fig: Figure) -> str:
-    """The figure as a ``data:image/png;base64,...`` URI (no timestamp, fixed DPI).
-
-    Parameters
-    ----------
-    fig : matplotlib.figure.Figure
-
-    Returns
-    -------
-    str
-    """
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI, metadata={"Software": None})
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
 def _palette(labels) -> dict:
@@ -89,7 +53,7 @@ def error_vs_speed(rows: pd.DataFrame) -> str | None:
     if ranks.empty:
         return None
     colours = _palette(ranks["label"].unique())
-    fig, axes = _figure(9.0, 3.2, 1, 2, sharey=True)
+    fig, axes = figure(9.0, 3.2, 1, 2, sharey=True)
     for ax, online in zip(axes[0], (True, False), strict=True):
         sub = ranks[ranks["online"] == online]
         for label, line in sub.groupby("label", sort=True):
@@ -120,7 +84,7 @@ def error_vs_uncertainty(rows: pd.DataFrame) -> str | None:
     if rnd["uncertainty_pct"].nunique() < 2:
         return None
     labels = sorted(rnd["label"].unique())
-    fig, axes = _figure(max(6.0, 1.1 * len(labels) + 2), 3.4)
+    fig, axes = figure(max(6.0, 1.1 * len(labels) + 2), 3.4)
     with warnings.catch_warnings():  # seaborn 0.13 passes matplotlib's deprecated vert=
         warnings.simplefilter("ignore", MatplotlibDeprecationWarning)
         sns.boxplot(data=rnd, x="label", y=HEADLINE, hue="uncertainty_pct", order=labels,
@@ -155,7 +119,7 @@ def error_vs_head_mass(rows: pd.DataFrame) -> str | None:
     labels = sorted(rnd["label"].unique())
     ncols = min(4, len(labels))
     nrows = -(-len(labels) // ncols)
-    fig, axes = _figure(2.3 * ncols, 2.1 * nrows + 0.3, nrows, ncols, sharex=True, sharey=True)
+    fig, axes = figure(2.3 * ncols, 2.1 * nrows + 0.3, nrows, ncols, sharex=True, sharey=True)
     span = np.abs(rnd["head_mass_err_pct"]).max()
     x = np.linspace(-span, span, 101)
     for ax, label in zip(axes.flat, labels, strict=False):
@@ -195,7 +159,7 @@ def time_series(entries: list[dict]) -> str | None:
     entries = sorted(entries, key=lambda e: e["label"])
     if not entries:
         return None
-    fig, axes = _figure(8.0, 1.1 * len(entries) + 0.5, len(entries), 2, sharex="col",
+    fig, axes = figure(8.0, 1.1 * len(entries) + 0.5, len(entries), 2, sharex="col",
                         width_ratios=(3, 1))
     for (ax_t, ax_h), entry in zip(axes, entries, strict=True):
         t, truth, est = _window(entry)
@@ -235,7 +199,7 @@ def named_draw(entries: list[dict], histogram: bool = False) -> str | None:
         return None
     levels = sorted({float(e["uncertainty_pct"]) for e in entries})
     labels = sorted({e["label"] for e in entries})
-    fig, axes = _figure(1.9 * len(levels) + 0.8, 0.95 * len(labels) + 0.7, len(labels),
+    fig, axes = figure(1.9 * len(levels) + 0.8, 0.95 * len(labels) + 0.7, len(labels),
                         len(levels), sharex=True, sharey=not histogram)
     at = {(float(e["uncertainty_pct"]), e["label"]): e for e in entries}
     for i, label in enumerate(labels):
@@ -282,7 +246,7 @@ def transfer(entries: list[dict]) -> tuple[str | None, list[dict]]:
     if not speeds:
         return None, []
     colours = _palette({e["label"] for e in entries})
-    fig, axes = _figure(min(3.0 * len(speeds), 12.0) + 0.5, 2.8, 1, len(speeds), sharey=True)
+    fig, axes = figure(min(3.0 * len(speeds), 12.0) + 0.5, 2.8, 1, len(speeds), sharey=True)
     notes = []
     for ax, speed in zip(axes[0], speeds, strict=True):
         for entry in sorted((e for e in entries if float(e["speed_kmh"]) == speed),
@@ -339,7 +303,7 @@ def critical_difference(rows: pd.DataFrame) -> str | None:
     tests = {s: t for s, t in tests.items() if t is not None}
     if not tests:
         return None
-    fig, axes = _figure(7.5, 1.5 * len(tests) + 0.3, len(tests), 1)
+    fig, axes = figure(7.5, 1.5 * len(tests) + 0.3, len(tests), 1)
     for ax, (speed, res) in zip(axes[:, 0], tests.items(), strict=True):
         sp.critical_difference_diagram(res["mean_ranks"], res["nemenyi"], ax=ax,
                                        label_props={"fontsize": "x-small"})
@@ -367,7 +331,7 @@ def sensor_cases(table: pd.DataFrame, order: list) -> str | None:
     if table.empty:
         return None
     tolds = sorted(table["sensor_told"].unique(), reverse=True)
-    fig, axes = _figure(max(6.0, 0.5 * len(order) * len(tolds) + 2), 3.4, 1, len(tolds),
+    fig, axes = figure(max(6.0, 0.5 * len(order) * len(tolds) + 2), 3.4, 1, len(tolds),
                         sharey=True)
     for ax, told in zip(axes[0], tolds, strict=True):
         sns.pointplot(data=table[table["sensor_told"] == told], x="hardware", y="p95",

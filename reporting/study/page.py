@@ -14,20 +14,18 @@ from __future__ import annotations
 
 import json
 import shlex
-from pathlib import Path
 
-import jinja2
 import numpy as np
 import pandas as pd
 from markupsafe import Markup
 from matplotlib import colormaps
 from matplotlib.colors import to_hex
 
+from pantobench.reporting.render import environment
 from pantobench.reporting.study import figures, findings, tables, twins
 from pantobench.studies import verdict as _verdict
 from pantobench.studies.verdict import headline_case
 
-TEMPLATES = Path(__file__).resolve().parents[1] / "templates"
 #: Meta fields listed under "What produced this report", in order.
 PROVENANCE = ("study", "kind", "catenary", "source_pantograph", "pantograph", "mode", "sensor",
               "prior_force_N", "start", "seed_entropy", "n_tasks", "n_failed", "started",
@@ -359,17 +357,6 @@ def context(store, judged=None) -> dict:
         ctx["scored"] = _scored(scores, summ, series, meta, judged or judge(store), stops,
                                 examples)
     return ctx
-
-
-def environment() -> jinja2.Environment:
-    """The Jinja2 environment of the report templates (autoescape on, strict undefined).
-
-    Returns
-    -------
-    jinja2.Environment
-    """
-    return jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True,
-                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
 
 
 def render(store, judged=None) -> str:
