@@ -70,56 +70,26 @@ Known failure modes
   a relative accelerometer bias ``b`` (70 N for b = 0.1 m/s² with the
   7000 N/m head spring of ``benchmark-3mass`` at 0.5 Hz).
 - **The sensor is ignored** (tag ``uses_sensor`` False). Its anti-alias
-  filter cannot go into a model this method does not have; the documented
-  alternative, the first-order lag compensation of :mod:`estimators._lag`
-  used by ``uio``, ``jis`` and ``luenberger-pso``, was measured and makes it
-  *worse*: dynamic NRMSE on ``synthetic_training`` seeds 0-2 through the
-  default sensor, 0.361-0.382 without against 0.365-0.395 with it (every
-  preset, every record, +0.012 to +0.014). The error here is dominated by the
-  high-pass's phase lead, which the filter's 1.66 ms lag partly offsets.
+  filter cannot go into a model this method does not have, and the
+  first-order lag compensation of :mod:`pantobench.estimators._lag` (used by
+  ``uio``, ``jis`` and ``luenberger-pso``) makes this estimator slightly
+  *worse* on every preset: its error is dominated by the high-pass's phase
+  lead, which the filter's lag partly offsets.
 
-Choice of the default corner (measured)
----------------------------------------
-Order 3. Rows: ``highpass_hz``. Span-passing loss ``|H - 1|`` at the span
-passing frequency ``v / 60 m`` (analytic, the same for every preset):
-
-=======  =========  ==========  ==========  ==========  ==========
-corner   50 km/h    100 km/h    200 km/h    250 km/h    300 km/h
-=======  =========  ==========  ==========  ==========  ==========
-0.05 Hz  0.43       0.22        0.11        0.09        0.07
-0.1 Hz   0.87       0.43        0.22        0.17        0.14
-0.2 Hz   1.55       0.87        0.43        0.35        0.29
-0.3 Hz   1.41       1.28        0.65        0.52        0.43
-0.5 Hz   1.08       1.56        1.08        0.87        0.72
-1.0 Hz   1.01       1.08        1.56        1.55        1.39
-=======  =========  ==========  ==========  ==========  ==========
-
-Against the accelerometer drift, per preset (head stiffness k_N): dynamic
-NRMSE on ``synthetic_training`` seeds 0-2 (20 s, default sensor; mean),
-RMS force error from a bias random walk of 1e-3 m/s²/√s on both channels
-(60 s, after 5 s) and peak force error after a constant bias of 0.1 m/s² on
-the head channel switched on with the record:
-
-=======  ==========================  ===========================  ============================
-corner   seed (k_N = 160 N/m)        benchmark-3mass (7000 N/m)   en50318-2mass (4200 N/m)
-=======  ==========================  ===========================  ============================
-0.05 Hz  0.283 / 1.9 N / 66 N        13.7 / 82 N / 2870 N         13.3 / 49 N / 1720 N
-0.1 Hz   0.138 / 0.34 N / 17 N       3.56 / 14 N / 717 N          3.51 / 8.5 N / 430 N
-0.2 Hz   0.212 / 0.08 N / 4.9 N      1.15 / 2.9 N / 179 N         1.13 / 1.7 N / 107 N
-0.3 Hz   0.289 / 0.03 N / 2.5 N      0.508 / 1.1 N / 80 N         0.511 / 0.66 N / 48 N
-0.5 Hz   0.382 / 0.01 N / 1.3 N      0.384 / 0.33 N / 29 N        0.386 / 0.20 N / 17 N
-1.0 Hz   0.523 / 0.00 N / 0.7 N      0.523 / 0.06 N / 7 N         0.523 / 0.03 N / 4 N
-=======  ==========================  ===========================  ============================
-
-Default ``highpass_hz = 0.5``: the lowest NRMSE for the two stiff heads
-(below it the double-integrated noise times k_N dominates), drift well
-below 1 N. The price is the span-passing band: at 0.5 Hz the span passing
-content is not reproduced at any speed up to 300 km/h (|H - 1| >= 0.7), and
-nothing below ~2 Hz is trustworthy. The soft ``seed`` head would do better
-at 0.1 Hz (0.138); one default serves all heads, so it is the stiff-head
-choice, and a user with a soft head suspension should lower it. No corner
-keeps the 50 km/h span passing (0.23 Hz) without amplifying drift on a
-stiff head.
+Choice of the default corner
+----------------------------
+Order 3 and ``highpass_hz = 0.5``. The corner trades the span-passing band
+against drift. The span-passing loss ``|H - 1|`` at the span passing
+frequency ``v / 60 m`` is analytic and the same for every preset: at 0.5 Hz
+it is 0.7 or more at every speed up to 300 km/h, so nothing below ~2 Hz is
+trustworthy, and no corner keeps the 50 km/h span passing (0.23 Hz) without
+amplifying drift on a stiff head. Below 0.5 Hz, the double-integrated noise
+and bias times ``k_N`` dominate the error for the two stiff heads
+(``benchmark-3mass``, ``en50318-2mass``); at 0.5 Hz the drift from a slow
+bias walk stays well below 1 N (``benchmarks/bench_bias.py`` measures the
+offsets' effect). The soft ``seed`` head would do better at a lower corner;
+one default serves all heads, so it is the stiff-head choice, and a user
+with a soft head suspension should lower it.
 """
 
 from __future__ import annotations
@@ -161,6 +131,12 @@ class InertialCorrection(ForceEstimator):
         Discrete second-order sections from ``a_N`` and from ``a_N - a_{N-1}``
         to the force (N per m/s²); ``suspension_sos_`` is None with
         ``suspension=False``.
+
+    Examples
+    --------
+    >>> from pantobench.estimators import get
+    >>> from pantobench.plant import Pantograph
+    >>> est = get("inertial")(highpass_hz=0.5).fit(Pantograph.preset("seed"), 1e-3)
     """
 
     tags = {
@@ -168,7 +144,7 @@ class InertialCorrection(ForceEstimator):
         "uses_prior": True,
         "needs_training": False,
         "stochastic": False,
-        "uses_sensor": False,  # measured: the lag compensation makes it worse (see docstring)
+        "uses_sensor": False,  # the lag compensation makes it worse (see docstring)
         "reference": "EN 50317:2012 inertial correction (head mass + suspension force)",
     }
 
