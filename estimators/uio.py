@@ -47,8 +47,8 @@ noise-free estimator is approximately a second-order high-pass at the corner
 not exactly the Butterworth high-pass because the leak acts on the static
 shape coordinates, not on P. Measured at corner = 0.05 Hz (seed and
 en50318-2mass): |T| ≈ 0.04 at 0.01 Hz, |T - 1| ≈ 0.04-0.08 at 1 Hz and
-<= 0.007 at 5 Hz (tested). A lower corner keeps more of the band but lets
-twice-integrated sensor noise through (its variance grows roughly as
+<= 0.007 at 5 Hz (tested, against 0.1, 0.15 and 0.02). A lower corner
+keeps more of the band but lets twice-integrated sensor noise through (its variance grows roughly as
 ``1/f_c³``) and a constant accelerometer bias becomes a force offset that
 grows as ``1/f_c²``.
 
@@ -57,60 +57,40 @@ Unknown start (switched on mid-run)
 On a record that starts in motion the observer starts at ``x̂ = 0`` and its
 error along (v1, v2) -- the head position and velocity at switch-on -- is
 invisible to every measurement; the leak alone forgets it with its own time
-constant (4.5 s at 0.05 Hz: a mean error of tens of N two seconds later).
+constant (4.5 s at 0.05 Hz: a large mean error two seconds later).
 With ``unknown_start=True`` (default) the switch-on state along (v1, v2) is
 estimated by causal least squares under the leak's own prior, a dynamic
 force of zero mean (:func:`estimators._decoupling.startup_correction`).
 
-Choice of corner and start handling (measured)
-----------------------------------------------
-On ``synthetic_training(model, 1e-3, seed=s, duration=35, warmup=0,
-sensor=Accelerometer())`` for s = 0, 1, 2 and the three presets (9 records;
-never the scoring seed 424242 nor the EN 50318 records), sensor told.
-"full": dynamic NRMSE over 7-35 s, estimator run from the record's start;
-"mid": the estimator switched on at 5 s, scored over 7-9 s; "Δmean":
-|mean error (mid) - mean error (run from the start)| over 7-9 s; "bias":
-force offset after 35 s of 0.01 m/s² on the head channel; "walk": RMS force
-error from a 1e-3 m/s²/√s bias walk on both channels. Mean (max) over the 9:
-
-==================  =============  =============  ============  ===========
-corner, start       full           mid            Δmean (N)     bias (N)
-==================  =============  =============  ============  ===========
-0.03 Hz, LS start   0.047 (0.060)  0.082 (0.132)  2.3 (4.1)     38 (54)
-0.05 Hz, LS start   0.054 (0.073)  0.082 (0.134)  2.2 (3.8)     13 (19)
-0.07 Hz, LS start   0.065 (0.090)  0.082 (0.138)  2.0 (3.1)     6.9 (9.8)
-0.1 Hz, LS start    0.086 (0.123)  0.084 (0.146)  1.7 (3.8)     3.5 (4.9)
-0.2 Hz, LS start    0.158 (0.218)  0.108 (0.202)  0.8 (2.3)     1.0 (1.4)
-0.05 Hz, at zero    0.051 (0.065)  0.041 (0.062)  26.7 (64.8)   13 (19)
-0.1 Hz, at zero     0.086 (0.123)  0.113 (0.223)  7.5 (19.9)    3.5 (4.9)
-0.2 Hz, at zero     0.158 (0.218)  0.092 (0.163)  0.5 (1.6)     1.0 (1.4)
-==================  =============  =============  ============  ===========
-
-(walk: 16, 6.9, 3.8, 2.0, 0.6 N RMS from 0.03 to 0.2 Hz.) Only a fast leak
-(>= 0.2 Hz) or the least-squares start brings the mid-run mean error to a
-few N; the fast leak triples the error of a settled estimator (0.054 ->
-0.158: its phase tail ``2 ζ_c f_c / f`` reaches the span-passing band), the
-LS start costs dynamic accuracy during the first seconds only (mid 0.082
-against 0.041 started at zero, whose mean is off by 27 N). Default: 0.05 Hz
-with the LS start -- the best settled accuracy short of 0.03 Hz, whose bias
-sensitivity is 3x worse. De-bias the accelerations first: the offset is
-13 N per 0.01 m/s² on a_N.
+Choice of corner and start handling
+-----------------------------------
+Default ``corner = 0.05`` Hz with the least-squares start. Only a fast leak
+(>= 0.2 Hz) or the least-squares start brings the mean error after a mid-run
+switch-on to a few N; the fast leak roughly triples the error of a settled
+estimator (its phase tail ``2 ζ_c f_c / f`` reaches the span-passing band),
+while the least-squares start costs dynamic accuracy during the first
+seconds only. 0.05 Hz gives the best settled accuracy short of 0.03 Hz,
+whose bias sensitivity is about 3x worse (the offset grows as ``1/f_c²``).
+De-bias the accelerations first. These trade-offs were chosen on
+``synthetic_training`` records of the three presets (never the scoring
+seeds); ``benchmarks/bench_bias.py`` and ``benchmarks/scenarios.py``
+measure the offsets and the mid-run start on the EN 50318 replay.
 
 Offsets
 -------
 A constant offset ``b`` on the accelerations adds ``Σ b_i r_i[k]`` to the
 force estimate, ``r_i`` the observer's exact response to a unit offset on
-channel i from the first sample (:func:`estimators._decoupling.offset_responses`;
-the leak turns it into a slowly settling force offset, 13 N per 0.01 m/s²
-on a_N, above). With ``bias_corner`` (Hz) those responses join the
-switch-on regressors of the causal least squares, which weighs the past
+channel i from the first sample
+(:func:`estimators._decoupling.offset_responses`; the leak turns it into a
+slowly settling force offset). With ``bias_corner`` (Hz) those responses join
+the switch-on regressors of the causal least squares, which weighs the past
 with an exponential forgetting at ``bias_corner`` so that a slow walk is
-followed; the offsets then leave the estimate. Off by default: in the
-first seconds after a switch-on an offset on the head channel is
-confounded with slow force (:mod:`estimators._kalman_model` says which
-combination), the fit removes that force too, and the bias-free error
-on the study's records rises about 2.4x (``benchmarks/bench_bias.py``).
-De-bias the accelerations first (a DC-coupled sensor's mean at standstill).
+followed; the offsets then leave the estimate. Off by default: in the first
+seconds after a switch-on an offset on the head channel is confounded with
+slow force (:mod:`estimators._kalman_model` says which combination), the fit
+removes that force too, and the bias-free error rises
+(``benchmarks/bench_bias.py`` measures the cost). De-bias the accelerations
+first (a DC-coupled sensor's mean at standstill).
 
 The sensor
 ----------
@@ -119,8 +99,7 @@ filter in the model the feedthrough D vanishes and with it the decoupling
 (the force reaches the logged accelerations with relative degree 4). With a
 ``sensor`` the accelerations are lag-compensated first
 (:mod:`estimators._lag`: a first-order lead of the filter's group delay,
-1.66 ms for the default sensor); measured on the records above it halves the
-settled error (0.11 -> 0.054 at 0.05 Hz).
+1.66 ms for the default sensor), which roughly halves the settled error.
 
 Gain of the observable part
 ---------------------------
@@ -128,9 +107,8 @@ Gain of the observable part
 (single output, so the gain is unique). Default poles: those of A_oo (the
 chain below the head with the head held fixed) with their damping raised to
 at least ``min_damping`` at unchanged natural frequency. The accuracy is
-insensitive to it (measured: ``min_damping`` 0.05-0.95 changes the mean
-60 s-record NRMSE by <= 0.011; re-checked on the seed 0-2 records above:
-0.0743-0.0774); the error budget is the leak and the noise.
+insensitive to it (``min_damping`` anywhere in 0.05-0.95 changes the score
+little); the error budget is the leak and the noise.
 
 Discretisation: exact first-order hold on the measurements, as in
 :mod:`estimators.luenberger_pso`. Causal.
@@ -151,6 +129,12 @@ Assumptions and known failure modes
 - ``corner = 0`` disables the regularisation (marginal observer, for analysis
   and tests only: on noisy data the estimate drifts).
 - The low band (below a few times the corner) is lost by construction.
+
+References
+----------
+Darouach, M., Zasadzinski, M., Xu, S. J. (1994). Full-order observers for
+linear systems with unknown inputs. IEEE Transactions on Automatic Control
+39(3), 606-609.
 """
 
 from __future__ import annotations
@@ -227,6 +211,14 @@ class UnknownInputObserver(ForceEstimator):
     lead_alpha_ : float
         Coefficient of the anti-alias lag compensation applied to the
         accelerations (:mod:`estimators._lag`); 0 without a sensor.
+
+    Examples
+    --------
+    >>> from pantobench.estimators import get
+    >>> from pantobench.plant import Pantograph
+    >>> from pantobench.plant.sensors import Accelerometer
+    >>> est = get("uio")(corner=0.05)
+    >>> est = est.fit(Pantograph.preset("seed"), 1e-3, sensor=Accelerometer())  # doctest: +SKIP
     """
 
     tags = {
