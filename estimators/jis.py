@@ -50,11 +50,10 @@ lead that approximates the anti-alias filter, the ZOH model of a force
 that varies between samples, and the least-squares switch-on estimate. These
 are functions of the unknown force, not noise: without a prior on the force
 spectrum (this estimator has none) they have no variance, so a band built
-from P^d alone is not a 95 % band. Measured with
-``benchmarks/bench_coverage.py`` when P^d was returned as the variance: 95 %
-coverage 0.37 / 0.50 on the ``seed`` / ``benchmark-3mass`` conformance
-records and 0.25 / 0.26 on the EN 50318 replay at 250 / 300 km/h with the
-exact model, the error's RMS 2.9-3.1 and 5.3-5.7 times ``√P^d``.
+from P^d alone is not a 95 % band: returned as the variance, it covered well
+under half of the samples, the error's RMS several times ``√P^d``
+(``benchmarks/bench_coverage.py`` measures the coverage of every estimator
+that returns a variance).
 
 Regularisation of the marginal mode
 -----------------------------------
@@ -66,8 +65,8 @@ is an equilibrium of the sampled model too), the other at ``1 - ε`` with
 ``ε = O(dt²)`` (``ε/dt²`` = 12.8, 10.3 and 3.4 s⁻² for ``seed``,
 ``benchmark-3mass`` and ``en50318-2mass`` at 1 ms), not a double eigenvalue.
 Their 2-dimensional invariant subspace span(v1, v2) is unobservable from the
-decoupled output to O(dt²) (measured: ``||C̄ U|| / (||C̄|| ||U||)`` of 1e-7 to
-2e-5 at 1-5 ms, accepted up to 1e-4), so the filter has a (near-)marginal
+decoupled output to O(dt²) (``||C̄ U|| / (||C̄|| ||U||)`` is accepted up to
+1e-4, tested), so the filter has a (near-)marginal
 mode it cannot correct (strong detectability fails) and its covariance grows
 without bound. The model the filter uses is changed only on that block: in
 the basis (v1, v2), v2 scaled so that ``(Ã - I) v2 = dt v1 - ε v2``, the
@@ -87,35 +86,33 @@ accelerations; default 0: the nominal model is exact).
 Unknown start: as :mod:`estimators.uio` (same corner, same least-squares
 estimate of the switch-on state along (v1, v2),
 :func:`estimators._decoupling.startup_correction`, on the steady-state
-filter's own response; the measured trade-off of the corner is in
-:mod:`estimators.uio`).
+filter's own response; the trade-off of the corner is in
+:mod:`pantobench.estimators.uio`).
 
 Offsets: as :mod:`estimators.uio` (``bias_corner``: the exact offset
 responses of this filter in the same causal least squares, with
-forgetting; off by default, for the same measured reason and cost).
+forgetting; off by default, for the same reason and cost).
 
 The sensor: why the anti-alias filter is *not* in the model
 -----------------------------------------------------------
-The sound Kalman-family design would carry the filter's states (4 per
-channel) in the model, exactly discretised. Then D = 0 and the formulation
-with direct feedthrough (Automatica 43(5)) no longer applies; the
-no-feedthrough one (Gillijns & De Moor, Automatica 43(1) 111-116, 2007)
-estimates ``p_{k-1}`` from ``y_k`` and needs the system to be strongly
-detectable for a one-step delay. It is not: the ZOH-sampled chain force ->
-logged head acceleration has relative degree 4 in continuous time, and its
-sampling zero sits at z = -3.88 (1 kHz, default sensor; -3.89 on
-``en50318-2mass``), outside the unit circle. Measured with the augmented
-model: the decoupled system keeps that mode (observable only to 4e-6 through
-the other channel), the gain recursion needs 2.3e3 steps on ``seed`` and does
-not converge in 2e5 on ``benchmark-3mass``, and the resulting filter scores
-a dynamic NRMSE of 16 with a force variance of 1.7e6 N² (``seed``,
-``synthetic_training`` seed 1). A longer delay (fixed-lag input estimation)
-would avoid the zero but is a different estimator. So this estimator keeps
-the feedthrough model and, with a ``sensor``, applies the documented lag
-compensation of :mod:`estimators._lag` to the accelerations (a first-order
-lead of the filter's 1.66 ms group delay): an approximation of the filter,
-not a model of it. Measured on ``synthetic_training`` seed 1 through the
-default sensor: dynamic NRMSE 0.11 -> 0.05-0.06 on all three presets.
+The sound Kalman-family design would carry the filter's states (4 per channel)
+in the model, exactly discretised. Then D = 0 and the formulation with direct
+feedthrough (Automatica 43(5)) no longer applies; the no-feedthrough one
+(Gillijns & De Moor, Automatica 43(1) 111-116, 2007) estimates ``p_{k-1}``
+from ``y_k`` and needs the system to be strongly detectable for a one-step
+delay. It is not: the ZOH-sampled chain force -> logged head acceleration has
+relative degree 4 in continuous time, and its sampling zero sits at z = -3.88
+(1 kHz, default sensor; -3.89 on ``en50318-2mass``), outside the unit circle.
+With the augmented model the decoupled system keeps that mode (barely
+observable through the other channel), the gain recursion converges slowly or
+not at all, and the resulting filter is far worse than the trivial ``P̂ =
+F0``. A longer delay (fixed-lag input estimation) would avoid the zero but is
+a different estimator. So this estimator keeps the feedthrough model and, with
+a ``sensor``, applies the documented lag compensation of
+:mod:`estimators._lag` to the accelerations (a first-order lead of the
+filter's 1.66 ms group delay): an approximation of the filter, not a model of
+it, which roughly halves the error through the default sensor on all three
+presets.
 
 Assumptions and known failure modes
 -----------------------------------
@@ -126,9 +123,18 @@ Assumptions and known failure modes
 - ``force_variance_`` assumes the model and the noise levels are right and
   owns the noise part of the error only (above): no band is returned.
 - A constant accelerometer bias becomes a constant force offset through the
-  leak (as in :mod:`estimators.uio`; measured 3-8 N for 0.01 m/s²).
+  leak (as in :mod:`pantobench.estimators.uio`; ``benchmarks/bench_bias.py``).
 - The anti-alias filter is approximated by a lead, not modelled (above);
-  its residual is 3.5 % of the force at 20 Hz.
+  its residual is 3.5 % of the force at 20 Hz (tested).
+
+References
+----------
+Gillijns, S., De Moor, B. (2007). Unbiased minimum-variance input and state
+estimation for linear discrete-time systems with direct feedthrough.
+Automatica 43(5), 934-937.
+
+Gillijns, S., De Moor, B. (2007). Unbiased minimum-variance input and state
+estimation for linear discrete-time systems. Automatica 43(1), 111-116.
 """
 
 from __future__ import annotations
@@ -222,7 +228,7 @@ def decoupled_riccati(phi, gam, c, d, q, r):
     with correlated noises, solved by the DARE. Without process noise (the
     default) the converged GDM recursion coincides with it (tested: 2 GDM
     steps instead of ~2.5·10⁴ from P⁻ = 0); with process noise it is only a
-    start point (measured: ~2.5·10⁴ steps for q = 0.5 m/s², about 1 s).
+    start point (the recursion then still runs on the order of 10⁴ steps).
 
     Parameters
     ----------
@@ -293,6 +299,14 @@ class JointInputStateEstimator(ForceEstimator):
     lead_alpha_ : float
         Coefficient of the anti-alias lag compensation (:mod:`estimators._lag`);
         0 without a sensor.
+
+    Examples
+    --------
+    >>> from pantobench.estimators import get
+    >>> from pantobench.plant import Pantograph
+    >>> from pantobench.plant.sensors import Accelerometer
+    >>> est = get("jis")()
+    >>> est = est.fit(Pantograph.preset("seed"), 1e-3, sensor=Accelerometer())  # doctest: +SKIP
     """
 
     tags = {
