@@ -105,8 +105,8 @@ relative degree 4 in continuous time, and its sampling zero sits at z = -3.88
 (1 kHz, default sensor; -3.89 on ``en50318-2mass``), outside the unit circle.
 With the augmented model the decoupled system keeps that mode (barely
 observable through the other channel), the gain recursion converges slowly or
-not at all, and the resulting filter is far worse than the trivial ``P̂ =
-F0``. A longer delay (fixed-lag input estimation) would avoid the zero but is
+not at all, and the resulting filter is far worse than the trivial
+``P̂ = F0``. A longer delay (fixed-lag input estimation) would avoid the zero but is
 a different estimator. So this estimator keeps the feedthrough model and, with
 a ``sensor``, applies the documented lag compensation of
 :mod:`estimators._lag` to the accelerations (a first-order lead of the
