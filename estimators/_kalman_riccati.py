@@ -1,7 +1,7 @@
 """Riccati solvers and the detectability test of the Kalman estimators.
 
-Moved unchanged out of :mod:`estimators._kalman` so that the design
-(:mod:`estimators._kalman_design`) reads without them:
+Kept apart from the design (:mod:`pantobench.estimators._kalman_design`) so
+that it reads without them:
 
 * :func:`pbh_measures`: Popov-Belevitch-Hautus observability measure per
   eigenvalue, the detectability test :meth:`KalmanDesign.design

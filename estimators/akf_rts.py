@@ -23,26 +23,21 @@ towards the filtered value at both ends of the record. ``method="filterpy"``
 runs filterpy's ``KalmanFilter`` loop from the same prior and
 ``rts_smoother`` on the same model.
 
-Measured on the EN 50318 replay (``benchmarks/scenarios.py``, 250 / 300 km/h,
-``seed`` pantograph, default sensor): dynamic NRMSE 0.004 / 0.002 told the
-sensor, 0.095 / 0.117 not told (the smoother cannot undo a lag it does not
-know of); switched on 2 s before the report window 0.006 / 0.004, mean errors
-within 0.1 N of the at-rest start's.
+Told the sensor, the smoother is nearly exact on the EN 50318 replay; not
+told, it cannot undo a lag it does not know of (``benchmarks/scenarios.py``
+scores both, and a start 2 s before the report window).
 
 Offsets
 -------
 By default (``bias_corner = 0.03`` Hz) the model carries one random-walk
-offset state per channel (:mod:`estimators._kalman_model`, which says what
-is identifiable): offline, the whole record determines the offset, and an
-unknown offset then leaves the estimate. Its price is on clean records:
-the force's slow content, which an offset on the head channel can mimic,
-is lost. On the study's records switched on 2 s before the window that
-costs up to 3x the bias-free error at 300 km/h (0.008 to 0.023 there),
-against 30-650x that a 0.1-0.5 m/s² offset costs without the states; on
-the conformance suite's 12 s records it costs nothing. A bias walk faster
-than the 0.03 Hz bandwidth follows (``benchmarks/bench_bias.py`` prints
-all of it). An AC-coupled sensor has no offset: no offset states, the
-coupling's states instead.
+offset state per channel (:mod:`pantobench.estimators._kalman_model`, which
+says what is identifiable): offline, the whole record determines the offset,
+and an unknown offset then leaves the estimate. Its price is on clean
+records: the force's slow content, which an offset on the head channel can
+mimic, is lost; that price is small against what an unmodelled offset of a
+few tenths of a m/s² costs without the states (``benchmarks/bench_bias.py``
+measures both, and a bias walk beyond the 0.03 Hz bandwidth). An AC-coupled
+sensor has no offset: no offset states, the coupling's states instead.
 
 References
 ----------
@@ -56,34 +51,28 @@ Mechanical Systems and Signal Processing 50-51, 235-248.
 Defaults
 --------
 The same as ``akf`` (``force_rw_std = 50 N/sqrt(s)``, dummy ``200 N / k_N``),
-so that the two differ only by the backward pass; see :mod:`estimators.akf`
-for the measurements on the tuning records.
+so that the two differ only by the backward pass; see
+:mod:`pantobench.estimators.akf` for why.
 
-``tuning = "training"``. ``tuning="record"`` (as in :mod:`estimators.akf`,
-on the first 8 s of the record) is within 2 % of it on the EN 50318 replay
-at 50 and 150 km/h and on 20 s synthetic 0.5-20 Hz and 0.3-5 Hz records and
-24 % better at 300 km/h (0.0032 against 0.0042; ``force_rw_std`` 197
-N/sqrt(s)), measured with ``benchmarks/bench_tuning.py``; it adds 0.14-0.25 s to
+``tuning = "training"``. ``tuning="record"`` (as in ``akf``, on the first 8 s
+of the record) scores about the same on most records and better on a few
+(``benchmarks/bench_tuning.py``), but it adds a tenth of a second or more to
 a 20 s record, which the robustness study (thousands of records in a
 5-minute budget) cannot afford, so the default stays.
 
-The oracle twin (:meth:`~estimators.base.ForceEstimator.with_model`) is
-that of :mod:`estimators.akf` with the smoother.
+The oracle twin (:meth:`~pantobench.estimators.base.ForceEstimator.with_model`)
+is that of ``akf`` with the smoother.
 
 What the variance is
 --------------------
 ``Estimate.variance`` is the smoothed posterior variance of ``p_k = P_k -
 F0`` given the whole record, under the model of :mod:`estimators.akf`
 (nominal pantograph exact, random-walk force, wide prior, data-sheet noise).
-Measured with ``benchmarks/bench_coverage.py`` on the ``seed`` /
-``benchmark-3mass`` conformance records and the EN 50318 replay at 250 /
-300 km/h with the exact model: 95 % coverage 1.00 on all four, over the
-window and after the variance settled; the error's RMS is 0.46 / 0.59 /
-0.37 / 0.32 of the predicted σ. Over-cautious, and why: the smoother removes
-most of the filter's high-frequency error, so what is left of the variance
-is the random walk's slow part, which the accelerations cannot see (only the
-dummy pins it) and which the scored forces do not have (see
-:mod:`estimators.akf`).
+The band is over-cautious on the scored forces
+(``benchmarks/bench_coverage.py``): the smoother removes most of the filter's
+high-frequency error, so what is left of the variance is the random walk's
+slow part, which the accelerations cannot see (only the dummy pins it) and
+which the scored forces do not have (see :mod:`pantobench.estimators.akf`).
 
 Assumptions and known failure modes
 -----------------------------------
@@ -91,9 +80,9 @@ As :mod:`estimators.akf`, and: offline only (the whole record is needed);
 the last ~1 s of the record is only filtered, not smoothed (the smoothed
 variance shows it); a record switched on in motion has no start-up transient
 to reveal the force level, so the slow part of the force near the start is
-known only through the dummy (time constant 5-14 s with the defaults): on
-records of 4-5 s the dynamic NRMSE rises from 0.004 / 0.002 at rest to
-0.006 / 0.004.
+known only through the dummy (time constant 5-14 s with the defaults), so
+short records switched on in motion score worse than records started at
+rest.
 """
 
 from __future__ import annotations
@@ -145,6 +134,12 @@ class AugmentedKalmanSmoother(AugmentedKalmanFilter):
         The augmented model.
     dummy_std_ : float
         The dummy std used (m).
+
+    Examples
+    --------
+    >>> from pantobench.estimators import get
+    >>> from pantobench.plant import Pantograph
+    >>> est = get("akf-rts")().fit(Pantograph.preset("seed"), 1e-3)   # doctest: +SKIP
     """
 
     tags = {  # the rest (uses_prior, uses_sensor, ...) is inherited from akf
