@@ -100,16 +100,14 @@ combined output is the fallback. Every gain is verified: the eigenvalues of
 (``ValueError`` for poles passed by the user).
 
 The search evaluates each generation as one batch
-(:meth:`TuningProblem.objectives`): every pole set is placed by the compiled
-Tits–Yang kernel (:mod:`estimators._yt_kernel`, SciPy's algorithm; its gains
-equal SciPy's to round-off, amplified where the placement is ill-conditioned)
-and all placeable observers are simulated in one compiled pass
-(:mod:`estimators._observer_kernel`). The fitted poles' gain ``gain_`` is
-then placed by :func:`estimators._yt.place_poles_yt`, SciPy's arithmetic bit
-for bit. The change of the search's placement can alter a comparison between
-two candidates only when their costs tie to within that round-off; the
-fitted poles are bit-identical to the search with SciPy's placement
-(tested, ``tests/test_pso.py``).
+(:meth:`TuningProblem.objectives`): the compiled Tits–Yang kernel
+(:mod:`pantobench.estimators._yt_kernel`, SciPy's algorithm, equal to
+round-off) places every pole set and one compiled pass
+(:mod:`pantobench.estimators._observer_kernel`) simulates all placeable
+observers. The fitted gain ``gain_`` is placed by
+:func:`pantobench.estimators._yt.place_poles_yt`, SciPy's arithmetic bit for
+bit, and the fitted poles are bit-identical to a search with SciPy's
+placement (tested, ``tests/test_pso.py``).
 
 Discretisation
 --------------
