@@ -8,12 +8,13 @@ Outputs (written atomically):
 
 * ``reports/bench.json``: every row (``reports/bench-<modules>.json`` when
   only some modules run);
-* ``docs/performance.md`` (full runs only, i.e. ``make bench``): generated,
+* ``docs/performance.md`` (full runs, i.e. ``make bench``, or ``--doc`` with a
+  selection, which the page then names and marks the rest not measured): generated,
   never edited by hand: the headline figures of :data:`HEADLINES` side by
   side, then every row by module, with the machine's load average and the
   command that regenerates it.
 
-Usage: ``.venv/bin/python benchmarks/run.py [module ...]`` (module names
+Usage: ``.venv/bin/python benchmarks/run.py [--doc] [module ...]`` (module names
 without ``bench_``, e.g. ``draw studies``).
 """
 
@@ -93,7 +94,10 @@ def _markdown(rows: list[dict], modules: list[str], wall: float, load: tuple) ->
              f"{platform.python_version()}), {wall:.0f} s; load average (1 min) "
              f"{load[0]:.2f} at the start and {load[1]:.2f} at the end: the machine may be "
              "shared, so read the ratios (measured side by side) before the absolute times.",
-             "", f"Modules: {', '.join(modules)}.", "", "## Headline figures", "",
+             "", f"Modules run: {', '.join(modules)}"
+             + ("" if len(modules) == len(list(HERE.glob("bench_*.py")))
+                else " (a selection: `benchmarks/run.py --doc MODULE ...`; `make bench` runs all)")
+             + ".", "", "## Headline figures", "",
              "| figure | value | unit | row |", "|---|---:|---|---|"]
     for label, row in headlines(rows):
         if row is None:
@@ -117,7 +121,8 @@ def main(argv: list[str]) -> int:
     """Run the selected (default: all) benchmark modules; print and write the results."""
     from pantobench.plant.io import atomic_write
 
-    wanted = set(argv)
+    doc = "--doc" in argv
+    wanted = set(argv) - {"--doc"}
     rows: list[dict] = []
     modules = []
     load0, t0 = os.getloadavg()[0], time.perf_counter()
@@ -137,10 +142,10 @@ def main(argv: list[str]) -> int:
     out = atomic_write(ROOT / "reports" / name, lambda fh: json.dump(rows, fh, indent=1),
                        mode="w")
     print(f"wrote {out}")
-    if not wanted:
+    if doc or not wanted:
         text = _markdown(rows, modules, time.perf_counter() - t0, (load0, os.getloadavg()[0]))
-        doc = atomic_write(ROOT / "docs" / "performance.md", lambda fh: fh.write(text), mode="w")
-        print(f"wrote {doc}")
+        path = atomic_write(ROOT / "docs" / "performance.md", lambda fh: fh.write(text), mode="w")
+        print(f"wrote {path}")
     return 0
 
 

@@ -49,12 +49,10 @@ can be fixed instead by passing it.
 
 ``tuning="record"`` maximises the same likelihood on the accelerations of
 each record passed to ``estimate`` instead (its first ``tuning_segment_s``
-= 8 s), warm-started from the training fit: a grid of the training values
-and each one times 1/3 and 3, then L-BFGS-B, stopped after exactly
-:data:`RECORD_MAX_EVALUATIONS` = 14 likelihoods in all (deterministic;
-:meth:`GaussianProcessLatentForce.tune` returns the values and stores
-nothing). A maximum on a bound warns once, naming it, and is used; a record
-shorter than 1 s is refused (:data:`estimators._tuning.MIN_TUNING_S`).
+= 8 s), warm-started from the training fit
+(:meth:`GaussianProcessLatentForce.tune`). A maximum on a bound warns once,
+naming it, and is used; a record shorter than 1 s is refused
+(:data:`pantobench.estimators._tuning.MIN_TUNING_S`).
 
 The record starts whenever the logger is switched on: the prior of the first
 sample is the stationary covariance of the joint model (the Matérn force is
