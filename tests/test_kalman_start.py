@@ -211,12 +211,20 @@ def _designs(sensor):
     """The three Kalman designs of the family on ``seed`` with the sensor, and their z."""
     model = Pantograph.preset("seed")
     rec = synthetic_training(model, DT, seed=SCORE_SEED, sensor=sensor, duration=3.0)
-    z3 = np.column_stack([rec.acc, np.zeros(rec.acc.shape[0])])
-    akf = AugmentedKalmanFilter().fit(model, DT, sensor=sensor)
-    rts = AugmentedKalmanSmoother().fit(model, DT, sensor=sensor)
-    gp = GaussianProcessLatentForce(length_scale=0.05, force_std=65.0).fit(model, DT,
-                                                                         sensor=sensor)
-    return {"akf": (akf, z3), "akf-rts": (rts, z3), "gplfm": (gp, rec.acc)}
+    # offset states off: their round-off against filterpy's loop is above 1e-8 N and
+    # their agreement is tested in test_bias.py
+    off = {"bias_corner": None}
+    akf = AugmentedKalmanFilter(**off).fit(model, DT, sensor=sensor)
+    rts = AugmentedKalmanSmoother(**off).fit(model, DT, sensor=sensor)
+    gp = GaussianProcessLatentForce(length_scale=0.05, force_std=65.0, **off).fit(
+        model, DT, sensor=sensor)
+
+    def measured(est):  # the accelerations plus the zero dummy rows the design has
+        extra = est.kalman_.H.shape[0] - rec.acc.shape[1]
+        return np.column_stack([rec.acc, np.zeros((rec.acc.shape[0], extra))])
+
+    return {name: (est, measured(est)) for name, est in
+            (("akf", akf), ("akf-rts", rts), ("gplfm", gp))}
 
 
 def _state_scale(x):
