@@ -423,11 +423,19 @@ def sentence(row, pairs: pd.DataFrame | None = None) -> str:
         parts = []
         for label in tied:
             p = oriented(mine, row["best"], label)
-            parts.append(f"{label} p95 {p['p95_diff']:+.3f} [{p['p95_diff_low']:+.3f}, "
-                         f"{p['p95_diff_high']:+.3f}], mean {p['mean_diff']:+.3f} "
-                         f"[{p['mean_diff_low']:+.3f}, {p['mean_diff_high']:+.3f}]")
+            parts.append(f"{label} p95 {p['p95_diff']:+.3f} "
+                         f"{_diff_ci(p['p95_diff_low'], p['p95_diff_high'])}, mean "
+                         f"{p['mean_diff']:+.3f} "
+                         f"{_diff_ci(p['mean_diff_low'], p['mean_diff_high'])}")
         diffs = "; paired differences to " + row["best"] + ": " + "; ".join(parts)
     return f"tied: {', '.join([row['best']] + tied)} — {row['best']} {stat}{diffs}"
+
+
+def _diff_ci(lo: float, hi: float) -> str:
+    """A paired difference's interval as printed (none below :data:`MIN_DRAWS` complete draws)."""
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return "[no interval with these draws]"
+    return f"[{lo:+.3f}, {hi:+.3f}]"
 
 
 def friedman(rows: pd.DataFrame, metric: str = METRIC) -> dict | None:
