@@ -1,21 +1,10 @@
 """Observer-type estimators: ``luenberger-pso``, ``uio``, ``jis``.
 
-Measured figures behind the thresholds (synthetic_training(model, 1e-3,
-seed=2024), a record that starts mid-run (5 s warm-up); dynamic NRMSE = RMSE
-of P - P̂ with means removed after a 2 s run-in, divided by the std of P;
-trivial P̂ = F0 scores 1.0; re-measured 2026-12-15 with the least-squares
-start of uio/jis and the PSO tuned on its mid-run record):
-
-=================  =====  =====  ======================  ======================
-preset             uio    jis    luenberger-pso default  luenberger-pso 12 x 10
-=================  =====  =====  ======================  ======================
-seed               0.079  0.079  0.157                   0.147-0.212 (3 seeds)
-benchmark-3mass    0.081  0.078  0.197                   0.297
-en50318-2mass      0.073  0.074  0.084                   0.135
-=================  =====  =====  ======================  ======================
-
-(uio/jis without the least-squares start score 0.60 on ``seed``: its record
-is switched on in motion.)
+The thresholds sit about 1.3x above the scores measured when they were set
+(the figure stands in a comment beside each assertion). Records:
+synthetic_training(model, 1e-3, seed=2024), switched on mid-run (5 s warm-up);
+dynamic NRMSE = RMSE of P - P̂ with means removed after a 2 s run-in, divided by
+the std of P; the trivial P̂ = F0 scores 1.0.
 """
 
 from __future__ import annotations
