@@ -72,7 +72,10 @@ def _matern_record(model, dt, n, ell, sigma, rng):
 def test_gplfm_band_is_calibrated_on_its_own_model():
     model, dt, n = Pantograph.preset("seed"), 1e-3, 20_000
     ell, sigma = 0.057, 30.0
-    est = GaussianProcessLatentForce(length_scale=ell, force_std=sigma).fit(model, dt)
+    # the estimator's model must be the one the records are drawn from: the pure Matérn
+    # latent force, without the offset states and the dummy row of the defaults
+    est = GaussianProcessLatentForce(length_scale=ell, force_std=sigma, bias_corner=None,
+                                     dummy_force=None).fit(model, dt)
     window = np.zeros(n, bool)
     window[2000:-2000] = True
     covs, err_var, pred_var = [], [], []

@@ -2,7 +2,6 @@
 and the layer contracts of import-linter (data flows plant -> estimators -> studies ->
 reporting -> estimate -> CLI, never back)."""
 
-import shutil
 import subprocess
 import sys
 import tomllib
@@ -57,17 +56,11 @@ def test_old_top_level_names_are_not_importable():
     assert res.returncode != 0 and "No module named 'plant'" in res.stderr
 
 
-@pytest.mark.slow  # a fresh venv and a wheel build: ~1 min
+@pytest.mark.slow  # a wheel build in an isolated environment: ~1 min
 def test_a_fresh_install_puts_only_pantobench_at_top_level(tmp_path):
-    if shutil.which("git") is None:
-        pytest.skip("needs git to copy the tracked tree")
-    venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)],
-                   check=True)
     target = tmp_path / "site"
-    subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "--quiet",
-                    "--no-deps", "--no-build-isolation", "--target", str(target), str(ROOT)],
-                   check=True)
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
+                    "--target", str(target), str(ROOT)], check=True)
     top = {p.name for p in target.iterdir() if not p.name.endswith((".dist-info", ".egg-info"))}
     assert top - {"bin"} == {"pantobench"}
     assert not (target / "pantobench" / "__init__.py").exists()  # an implicit namespace
