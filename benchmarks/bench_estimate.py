@@ -6,9 +6,9 @@ default :class:`plant.sensors.Accelerometer`. For every registered estimator:
 the fit time (``fit(seed, 1 ms, sensor=...)``; for tuning estimators it
 includes simulating their training record, e.g. the PSO of
 ``luenberger-pso``), the wall time of the chunked estimate over the hour
-(:func:`studies.estimate.estimate_chunked` with the command's defaults) and
+(:func:`pantobench.estimate.estimate_chunked` with the command's defaults) and
 the peak resident memory during it. Then the whole command
-(:func:`studies.estimate.run`: CSV in, every online estimator, force.csv,
+(:func:`pantobench.estimate.run`: CSV in, every online estimator, force.csv,
 statistics.csv and the HTML report out) on the same hour written as CSV.
 
 Targets: all online estimators together under 60 s of estimation and under

@@ -1,8 +1,8 @@
 """``pantobench estimate``: the contact force from a user's own acceleration recording.
 
-The command reads a recording (:func:`studies.userfiles.read_recording`), a
-pantograph (preset or TOML, :func:`studies.userfiles.resolve_pantograph`),
-optionally a sensor data sheet (:func:`studies.userfiles.load_sensor`) and a
+The command reads a recording (:func:`pantobench.userfiles.read_recording`), a
+pantograph (preset or TOML, :func:`pantobench.userfiles.resolve_pantograph`),
+optionally a sensor data sheet (:func:`pantobench.userfiles.load_sensor`) and a
 prior on the mean force; fits every requested estimator once on the nominal
 pantograph; runs it over the record in overlapping chunks
 (:func:`estimate_chunked`); and writes to one folder, atomically:
@@ -110,7 +110,7 @@ class Job:
 
     Attributes
     ----------
-    recording : studies.userfiles.Recording
+    recording : pantobench.userfiles.Recording
         The accelerations on a uniform grid.
     pantograph : plant.Pantograph
         The nominal model the estimators are fitted on.
@@ -302,7 +302,7 @@ def remove_means(rec, policy: str = "auto"):
 
     Parameters
     ----------
-    rec : studies.userfiles.Recording
+    rec : pantobench.userfiles.Recording
         As read.
     policy : {"auto", "remove", "refuse"}
         ``"auto"``: remove the channel means if either exceeds

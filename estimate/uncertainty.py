@@ -134,9 +134,9 @@ def run_draws(job, runs, uncertainty, count: int, seed: int) -> list[UncertainRu
 
     Parameters
     ----------
-    job : studies.estimate.Job
+    job : pantobench.estimate.Job
         The validated command.
-    runs : list of studies.estimate.EstimatorRun
+    runs : list of pantobench.estimate.EstimatorRun
         The nominal runs.
     uncertainty : calibration.ModelUncertainty
         Source of the models.
@@ -215,7 +215,7 @@ def write(job, uruns, count: int, seed: int, source: str) -> list[Path]:
 
     Parameters
     ----------
-    job : studies.estimate.Job
+    job : pantobench.estimate.Job
         The command (output folder).
     uruns : list of UncertainRun
         The draws.

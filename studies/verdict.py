@@ -2,7 +2,7 @@
 
 Pure functions of ``store.scores()`` (one row per speed, uncertainty level,
 draw, sensor case and estimator label) and the study's entropy. The report
-(:mod:`studies.report`), ``verdict.csv`` and the ``--until-settled`` loop of
+(:mod:`pantobench.reporting.study`), ``verdict.csv`` and the ``--until-settled`` loop of
 :mod:`studies.runner` all read the verdict from here, so they cannot disagree.
 
 The experiment is paired

@@ -1,4 +1,4 @@
-"""``pantobench estimate`` (studies.estimate): outputs, prior, report, bad input."""
+"""``pantobench estimate`` (pantobench.estimate): outputs, prior, report, bad input."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Chunked estimation (studies.estimate.estimate_chunked) equals the one-shot estimate.
+"""Chunked estimation (pantobench.estimate.estimate_chunked) equals the one-shot estimate.
 
 Every registered estimator runs on a record once whole and once in chunks
 with the default overlaps: online estimators on 100 s in 25 s chunks after a

@@ -1,6 +1,6 @@
 """``pantobench estimate`` takes what real loggers write, and refuses the rest in one line.
 
-What is proven here (through ``studies.cli.main``):
+What is proven here (through ``pantobench.cli.main``):
 
 - one column mapped to both channels, a semicolon CSV (with a delimiter hint), a time column
   in milliseconds under a seconds name (naming ms), missing samples at either end (advice

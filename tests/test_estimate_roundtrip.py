@@ -2,7 +2,7 @@
 
 A replay run of the ``seed`` pantograph at 250 km/h (EN 50318 catenary, the
 reference pantograph's force) is written with the CLI's own sensor writer;
-``studies.estimate.run`` on that CSV, told the default sensor through a TOML
+``pantobench.estimate.run`` on that CSV, told the default sensor through a TOML
 data sheet, must give the forces the Python API gives on the same data with
 the same fit (to round-off: the CSV holds every digit), and statistics over
 the report window within each estimator's accuracy of the truth: σ within

@@ -1,5 +1,5 @@
 """Study configuration: the shipped files resolve, and every kind of bad input
-ends in one line and exit status 2 with nothing written (through ``studies.cli.main``)."""
+ends in one line and exit status 2 with nothing written (through ``pantobench.cli.main``)."""
 
 from __future__ import annotations
 

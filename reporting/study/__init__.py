@@ -13,7 +13,7 @@ Modules
 ``markdown``  ``summary.md``, the study's conclusions from ``verdict.csv``
 ``spectra``   Welch H1 estimate of |P̂/P|
 ``figures``   the figures, as base64 PNG data URIs
-``page``      the Jinja2 page (templates in ``studies/templates/``)
+``page``      the Jinja2 page (templates in ``reporting/templates/``)
 """
 
 from __future__ import annotations

@@ -319,7 +319,7 @@ def sensor_cases(table: pd.DataFrame, order: list) -> str | None:
     Parameters
     ----------
     table : DataFrame
-        :func:`studies.report.findings.sensor_table` output.
+        :func:`pantobench.reporting.study.findings.sensor_table` output.
     order : list of str
         The hardware cases along the x axis, in this order (cheapest first).
 

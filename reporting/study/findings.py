@@ -22,7 +22,7 @@ evidence measured in the scores:
 
 No sentence states a bound: the head-mass error |δm/m| is only drawn as a
 reference line (its relation to the error is measured, not assumed: the
-slope of the σ error against it, :mod:`studies.report.twins`). No sentence
+slope of the σ error against it, :mod:`pantobench.reporting.study.twins`). No sentence
 says estimators "score alike" or "differ": that is the verdict's business.
 
 :func:`sensor_requirements` answers the sensors study's question: the

@@ -2,7 +2,7 @@
 
 :func:`render` reads the store (through its four read methods), computes the
 tables (:mod:`.tables`), sentences (:mod:`.findings`) and figures
-(:mod:`.figures`), and renders ``studies/templates/report.html.j2`` with
+(:mod:`.figures`), and renders ``reporting/templates/report.html.j2`` with
 autoescape on. Tables are pandas Stylers rendered with ``to_html()`` and
 every cell and index label HTML-escaped (estimator labels, sources and
 parameters come from plugins); their ids are fixed, so the page is the same

@@ -2,8 +2,8 @@
 
 Everything here is a pure function of ``store.scores()`` (the tidy frame of
 the studies store, one row per speed, uncertainty level, draw, sensor case
-and estimator label) and returns DataFrames; :mod:`studies.report.page`
-turns them into HTML tables and :func:`studies.report.export` writes
+and estimator label) and returns DataFrames; :mod:`pantobench.reporting.study.page`
+turns them into HTML tables and :func:`pantobench.reporting.study.export` writes
 ``summary.csv``.
 
 Statistics over draws
