@@ -335,16 +335,11 @@ class JointInputStateEstimator(ForceEstimator):
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
-        check.below_nyquist("corner", check.positive("corner", self.corner), dt)
-        check.positive("leak_damping", self.leak_damping)
-        if self.acc_noise_std is not None:
-            check.positive("acc_noise_std", self.acc_noise_std)
-        check.non_negative("process_noise", self.process_noise)
-        if not isinstance(self.unknown_start, (bool, np.bool_)):
-            raise ValueError(f"unknown_start must be True or False, got {self.unknown_start!r}")
+        # signs and types are the declared _parameter_constraints, checked by fit();
+        # what depends on dt is checked here
+        check.below_nyquist("corner", float(self.corner), dt)
         if self.bias_corner is not None:
-            check.below_nyquist("bias_corner", check.positive("bias_corner", self.bias_corner),
-                                dt)
+            check.below_nyquist("bias_corner", float(self.bias_corner), dt)
         self._design_on(model, dt, sensor)
 
     def _design_on(self, model, dt, sensor):
