@@ -15,9 +15,10 @@ numbers across estimators and cases).
 
 "off" is the estimator with ``bias_corner=None`` (no offset handling), "on"
 with ``bias_corner=CORNER`` (offset states in the smoothers ``akf-rts`` and
-``gplfm``; the low-passed causal least-squares fit of the offsets in ``akf``,
-``uio`` and ``jis``, :func:`estimators._decoupling.fit_lowpass`); both are
-fitted and scored in the same run; estimators without the parameter
+``gplfm``; the samples' causal offset estimate in ``akf`` (mean), ``uio``
+and ``jis`` (line), :mod:`estimators._offsets`), and for those three
+"on:<form>" the same with the form they do not use; all are fitted and
+scored in the same run; estimators without the parameter
 (``inertial``, ``luenberger-pso``) get one row "-". The ratio columns are
 the targets: case score / bias-free score of the same variant (target
 <= 1.2), and on / off on the bias-free case (the cost of the offset
@@ -55,13 +56,20 @@ CORNER = 0.03  # Hz: the offset bandwidth of the "on" variant
 
 
 def _variants(name):
-    """``[(label, params)]``: "off" (as before this work), "on"; one row without the parameter."""
+    """``[(label, class, params)]``: "off", "on"; "on:<form>" the other offset form; or "-"."""
     from pantobench import estimators
+    from pantobench.estimators._offsets import FORMS
 
     cls = estimators.get(name)
     if "bias_corner" not in cls().get_params():
-        return cls, [("-", {})]
-    return cls, [("off", {"bias_corner": None}), ("on", {"bias_corner": CORNER})]
+        return [("-", cls, {})]
+    out = [("off", cls, {"bias_corner": None}), ("on", cls, {"bias_corner": CORNER})]
+    form = getattr(cls, "_offset_form", None)
+    for other in FORMS:
+        if form is not None and other != form and not getattr(cls, "_smoother", False):
+            alt = type(f"{cls.__name__}_{other}", (cls,), {"_offset_form": other})
+            out.append((f"on:{other}", alt, {"bias_corner": CORNER}))
+    return out
 
 
 def rows(speeds=(100.0, 200.0, 300.0), draws=3, names=None):
@@ -89,8 +97,7 @@ def rows(speeds=(100.0, 200.0, 300.0), draws=3, names=None):
     told = {case: replace(sensor, **{k: x for k, x in kw.items() if k in TOLD})
             for case, kw in CASES.items()}
     for name in names:
-        cls, variants = _variants(name)
-        for variant, params in variants:
+        for variant, cls, params in _variants(name):
             fits = {}
             for v in speeds:
                 for case in CASES:
@@ -109,7 +116,7 @@ def rows(speeds=(100.0, 200.0, 300.0), draws=3, names=None):
 
 
 def table(df):
-    """Wide table: NRMSE per case, case / bias-free ratios, after / before cost."""
+    """Wide table: NRMSE per case, case / bias-free ratios, each variant's cost over "off"."""
     import pandas as pd
 
     wide = df.pivot_table(index=["estimator", "variant", "speed_kmh"], columns="case",
@@ -117,9 +124,10 @@ def table(df):
     ratio = wide.div(wide["none"], axis=0).drop(columns="none").add_prefix("x ")
     out = pd.concat([wide, ratio], axis=1)
     base = wide["none"].unstack("variant")
-    if "on" in base:
-        cost = (base["on"] / base["off"]).rename("on/off (none)")
-        out = out.join(cost, on=["estimator", "speed_kmh"])
+    if "off" in base:  # the cost of each offset handling on the bias-free case
+        cost = base.drop(columns="off").div(base["off"], axis=0).stack().rename("/off (none)")
+        cost = cost.reorder_levels(["estimator", "variant", "speed_kmh"])
+        out = pd.concat([out, cost], axis=1).loc[out.index]
     return out
 
 

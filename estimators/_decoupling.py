@@ -16,9 +16,9 @@ share):
   marginal Jordan block;
 * :func:`raised_damping` -- default observable poles;
 * :func:`startup_correction` -- the least-squares estimate of the unknown
-  switch-on state along (v1, v2) for a record that starts mid-run, and of
-  the unknown accelerometer offsets (:func:`offset_responses`), with an
-  exponential forgetting that lets the offset estimate follow a slow walk.
+  switch-on state along (v1, v2) for a record that starts mid-run;
+* :func:`offset_fit_corner` -- whether and at which corner the accelerometer
+  offsets are removed from the samples (:mod:`estimators._offsets`).
 """
 
 from __future__ import annotations
@@ -35,27 +35,19 @@ CHAIN_RTOL = 1e-8
 ISOLATION_RATIO = 0.1
 #: Damping ratio of a second-order Butterworth pair, 1/√2.
 BUTTERWORTH_DAMPING = 2 ** -0.5
-#: Default forgetting corner of the observers' offset estimate (Hz): the same
-#: bandwidth as the Kalman family's offset states
-#: (:data:`estimators._kalman_model.BIAS_CORNER`).
+#: Default forgetting corner of the causal estimators' offset estimate (Hz,
+#: :mod:`estimators._offsets`; memory 1/(2π·0.03) = 5.3 s): the same bandwidth
+#: as the Kalman family's offset states (:data:`estimators._kalman_model.BIAS_CORNER`).
 BIAS_CORNER = 0.03
-#: Corner (Hz) and order of the causal Butterworth low-pass through which the
-#: observers fit the offsets (:func:`fit_lowpass`): a decade below the lowest
-#: force frequency the studies score at speed (span passing ``v / L``: 0.46 Hz
-#: at 100 km/h on the EN 50318:2002 catenary's 60 m spans), so that the fit sees
-#: the offsets and the switch-on state, not the force.
-FIT_LOWPASS_HZ = 0.1
-FIT_LOWPASS_ORDER = 2
-
-
 def offset_fit_corner(bias_corner: float | None, sensor) -> float | None:
-    """Forgetting corner (Hz) of a causal estimator's offset fit, or None for no fit.
+    """Forgetting corner (Hz) of a causal estimator's offset estimate, or None for none.
 
     ``bias_corner`` when given. Without it, :data:`BIAS_CORNER` for an
     AC-coupled sensor (``sensor.ac_order > 0``): the estimators undo its
     coupling on the samples (:func:`estimators._sensor.undo_ac_coupling`),
     whose unknown initial state leaves a constant on each channel, which is
-    fitted like an offset. ``None`` otherwise (no offsets estimated).
+    removed like an offset (:func:`estimators._offsets.remove_offsets`).
+    ``None`` otherwise (no offsets estimated).
 
     Parameters
     ----------
@@ -73,39 +65,6 @@ def offset_fit_corner(bias_corner: float | None, sensor) -> float | None:
     if sensor is not None and sensor.ac_order:
         return BIAS_CORNER
     return None
-
-
-def fit_lowpass(dt: float) -> np.ndarray:
-    """Second-order sections of the offsets' fitting low-pass at ``dt``.
-
-    Why: the least squares of :func:`startup_correction` treats the force as
-    the residual of its regressors. Fitted on the raw estimate, the offset
-    regressors (nearly constant over the first seconds) absorb the running
-    mean of everything else in it, the force's content and the estimator's
-    own noise at the scored frequencies, and pass its swings back into the
-    estimate. The model of the fit is linear, ``p̂⁰ = p + G θ``, so the same
-    causal filter ``L`` on both sides, ``L p̂⁰ = L p + (L G) θ``, leaves θ as
-    it is while ``L p`` keeps little of a force whose power lies well above
-    :data:`FIT_LOWPASS_HZ` (a second-order Butterworth passes 0.05 of it at
-    0.46 Hz, 0.003 at 1.7 Hz). What it does not remove is the filter's own
-    transient at the switch-on, where the force starts abruptly: for a sine
-    of frequency ``f`` about ``f_c / f`` of its amplitude, decaying at the
-    filter's pace. The price is the filter's lag: the fit at sample ``k``
-    rests on data until about ``k - 2 / (2π f_c)``.
-
-    Parameters
-    ----------
-    dt : float
-        Sample time (s).
-
-    Returns
-    -------
-    ndarray, shape (1, 6)
-        :func:`scipy.signal.butter` sections, order :data:`FIT_LOWPASS_ORDER`.
-    """
-    from scipy.signal import butter
-
-    return butter(FIT_LOWPASS_ORDER, FIT_LOWPASS_HZ, "low", fs=1.0 / float(dt), output="sos")
 
 
 def decoupled_system(a, b, c, d):
@@ -276,51 +235,7 @@ def startup_responses(phi, h, directions, n: int, dt: float) -> np.ndarray:
     return (g / np.where(energy > 0, energy, 1.0))[:, :n]
 
 
-def offset_responses(run, n: int, channels: int, dt: float) -> np.ndarray:
-    """Force responses of an observer to a unit constant offset on each channel.
-
-    Parameters
-    ----------
-    run : callable
-        ``run(acc) -> force``: the observer's whole linear path from the
-        accelerations ``(n, channels)`` to its dynamic force estimate (lag
-        compensation included), started at zero.
-    n : int
-        Record length.
-    channels : int
-        Number of acceleration channels.
-    dt : float
-        Sample time (s).
-
-    Returns
-    -------
-    ndarray, shape (channels, n)
-        The response to ``acc[:, i] = 1`` (an offset present from the first
-        sample, as a sensor's is), scaled to unit energy over the first
-        :data:`STARTUP_NORM_S` seconds like :func:`startup_responses`. The
-        path is linear, so an offset ``b`` adds exactly ``Σ b_i r_i`` to the
-        estimate: these are exact regressors of the offsets.
-    """
-    k_norm = max(1, int(round(STARTUP_NORM_S / dt)))
-    m = max(n, k_norm)
-    g = np.empty((channels, m))
-    for i in range(channels):
-        u = np.zeros((m, channels))
-        u[:, i] = 1.0
-        g[i] = run(u)
-    energy = np.sqrt(np.sum(g[:, :k_norm] ** 2, axis=1, keepdims=True))
-    return (g / np.where(energy > 0, energy, 1.0))[:, :n]
-
-
-def forgetting_factor(corner: float | None, dt: float) -> float | None:
-    """Per-sample weight ``exp(-2π corner dt)`` of an exponential forgetting; None: none."""
-    if corner is None:
-        return None
-    return float(np.exp(-2.0 * np.pi * float(corner) * dt))
-
-
-def startup_correction(p0, responses, forgetting: float | None = None,
-                       lowpass: np.ndarray | None = None) -> np.ndarray:
+def startup_correction(p0, responses) -> np.ndarray:
     """Remove the unknown switch-on state along the marginal pair, causally.
 
     An observer started at ``x̂ = 0`` on a record that begins mid-run carries
@@ -342,20 +257,7 @@ def startup_correction(p0, responses, forgetting: float | None = None,
     p0 : ndarray, shape (n,)
         Dynamic force estimate of the observer started at zero (N).
     responses : ndarray, shape (r, n)
-        ``g`` of :func:`startup_responses` (and of :func:`offset_responses`).
-    forgetting : float or None
-        ``None``: every past sample weighs the same (cumulative sums). A
-        factor ``λ`` in (0, 1) weighs sample ``j`` by ``λ^(k-j)`` at sample
-        ``k`` (:func:`forgetting_factor`): the fit then follows slowly
-        varying coefficients, such as an accelerometer offset's random walk,
-        over the last ``1 / (1 - λ)`` samples, at the price of a first-order
-        high-pass of that corner on what the regressors can absorb of the
-        force (for the offset regressors: the force's local mean, which F0
-        sets anyway).
-    lowpass : ndarray or None
-        Second-order sections (:func:`fit_lowpass`) applied causally to
-        ``p0`` and to every regressor before the fit; θ is then applied to
-        the unfiltered regressors. ``None``: the fit on the raw estimate.
+        ``g`` of :func:`startup_responses`.
 
     Returns
     -------
@@ -363,24 +265,11 @@ def startup_correction(p0, responses, forgetting: float | None = None,
         The corrected dynamic estimate. The first sample is ~0 (the estimate
         starts at the prior F0): with one sample, the fit explains all of it.
     """
-    g_raw = np.asarray(responses, dtype=float)
+    g = np.asarray(responses, dtype=float)
     p0 = np.asarray(p0, dtype=float)
-    g, p_fit = g_raw, p0
-    if lowpass is not None:  # the same linear filter on both sides leaves θ as it is
-        from scipy.signal import sosfilt
-
-        g, p_fit = sosfilt(lowpass, g_raw, axis=-1), sosfilt(lowpass, p0)
     r = g.shape[0]
-    if forgetting is None:
-        def acc(x):
-            return np.cumsum(x, axis=-1)
-    else:
-        from scipy.signal import lfilter
-
-        def acc(x):
-            return lfilter([1.0], [1.0, -float(forgetting)], x, axis=-1)
-    normal = acc(g[:, None, :] * g[None, :, :])  # (r, r, n)
-    rhs = acc(g * p_fit[None, :])  # (r, n)
+    normal = np.cumsum(g[:, None, :] * g[None, :, :], axis=-1)  # (r, r, n)
+    rhs = np.cumsum(g * p0[None, :], axis=-1)  # (r, n)
     normal = np.moveaxis(normal, 2, 0) + STARTUP_RIDGE * np.eye(r)
     theta = np.linalg.solve(normal, np.moveaxis(rhs, 1, 0)[..., None])[..., 0]  # (n, r)
-    return p0 - np.einsum("kr,rk->k", theta, g_raw)
+    return p0 - np.einsum("kr,rk->k", theta, g)

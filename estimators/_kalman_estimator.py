@@ -85,10 +85,6 @@ class KalmanEstimator(ForceEstimator):
         """The accelerations as the design sees them (default: as given)."""
         return acc
 
-    def _without_offsets(self, ss, index: int, p: np.ndarray) -> np.ndarray:
-        """The estimated force deviation ``p`` after any correction outside the design."""
-        return p
-
     # -------------------------------------------------------------- shared
     def _checked_tuning(self, dt: float):
         """``tuning`` validated (a dict's values as floats); the dt-dependent checks.
@@ -165,9 +161,9 @@ class KalmanEstimator(ForceEstimator):
             # only the states returned: the plant's, then the force
             run = ss.smooth if self._smoother else ss.filter
             x, var = run(z, index=i, columns=[*range(n), i])
-            return Estimate(force=static_force + self._without_offsets(ss, i, x[:, n]),
+            return Estimate(force=static_force + x[:, n],
                             states=x[:, :n], variance=var)
         x_post, p_post, x_s, p_s = ss.reference(z, smoother=self._smoother)
         x, p = (x_s, p_s) if self._smoother else (x_post, p_post)
-        return Estimate(force=static_force + self._without_offsets(ss, i, x[:, i]),
+        return Estimate(force=static_force + x[:, i],
                         states=np.ascontiguousarray(x[:, :n]), variance=p[:, i, i].copy())

@@ -129,7 +129,7 @@ def undo_ac_coupling(acc, sensor: Accelerometer | None, dt: float) -> np.ndarray
     (its memory of the slow acceleration before it) is unknown and the
     inverse starts at zero, so what it returns is the acceleration plus a
     polynomial of degree ``ac_order - 1`` in time (for the usual first order:
-    a constant, which the observers' offset fit, ``bias_corner``, removes
+    a constant, which the causal estimators' offset estimate, ``bias_corner``, removes
     like a DC-coupled sensor's offset; without it, it is small: the
     acceleration's content below the corner). The integration also turns
     the white noise into a random walk of intensity ``ω_c² noise_rms² dt``

@@ -68,23 +68,21 @@ uncertain the filter's posterior force variance stays high and so does its
 force gain, which lets the accelerometer noise through at the scored
 frequencies (not a slow trend) for the seconds the offsets take to settle;
 the offsets' bandwidth does not change this, their prior does. Instead the
-filter runs without offset states, and the offsets are removed afterwards,
-as in ``uio`` and ``jis``: the filter is linear in the accelerations (its
-gains do not depend on the data), so a
-constant offset ``b`` adds exactly ``Σ b_i r_i[k]``, ``r_i`` the filter's
-response to a unit offset on channel ``i`` from the first sample
-(:func:`estimators._decoupling.offset_responses`, two more runs of the same
-filter); ``b`` is fitted by causal least squares with exponential forgetting
-at ``bias_corner`` (a slow walk is followed), on the estimate and the
-responses both low-passed below the force band
-(:func:`estimators._decoupling.fit_lowpass`), and removed
-(:func:`estimators._decoupling.startup_correction`). The price: force
-content the low-pass keeps (below a few tenths of a hertz; the force at
-100 km/h has power from 0.46 Hz) is partly taken for an offset, so the
-bias-free cost is small at high speed and large at low speed, which is why
-it stays off by default (``benchmarks/bench_bias.py`` prints the cost per
-speed). ``Estimate.variance`` and ``Estimate.states`` are those of the
-filter without the correction.
+offsets leave the samples before the filter: the weighted running mean of
+each channel over the last ``1 / (2π bias_corner)`` seconds is subtracted
+(:func:`estimators._offsets.remove_offsets`, form ``"mean"``; the motion is
+bounded, so the true accelerations have no lasting mean). The estimate
+then does not depend on a constant offset at all, and follows a walk slower
+than the corner. The price is the motion's own slow acceleration, which the
+running mean takes for an offset in the first seconds and which this filter
+remembers long (its dummy measurement pulls a spurious displacement back
+slowly): small at high speed, large on a short record whose force has power
+below about 1 Hz (a switch-on 1 s before the window, a broadband force from
+0.3 Hz, the EN 50318 replay at 100 km/h), which is why it stays off by
+default; the line form that ``uio`` and ``jis`` use costs this filter more
+(``benchmarks/bench_bias.py`` prints both per speed). ``Estimate.variance``
+is that of the filter on the corrected samples (the offset estimate's error
+is not in it).
 
 An AC-coupled sensor (``ac_order > 0``) has no offset, but its coupling in
 the model (as the smoother ``akf-rts`` carries it) hides the slow
@@ -93,12 +91,11 @@ as the offset states, and costs the causal filter more than not being told
 the coupling. So the filter undoes the coupling on the samples instead
 (:func:`estimators._sensor.undo_ac_coupling`, the exact inverse of the
 coupling at ``dt``), is designed on the DC-coupled front end
-(:func:`estimators._sensor.without_ac_coupling`), and fits the constant that
-the inverse's unknown initial state leaves by the same offset fit, at
+(:func:`estimators._sensor.without_ac_coupling`), and removes the constant
+that the inverse's unknown initial state leaves as it removes an offset, at
 ``bias_corner`` or :data:`estimators._decoupling.BIAS_CORNER`
 (:func:`estimators._decoupling.offset_fit_corner`). Its cost is that of the
-offset fit: small at high speed, large when the force has power near 0.5 Hz
-(``benchmarks/bench_bias.py``).
+offset estimate (``benchmarks/bench_bias.py``).
 
 Defaults
 --------
@@ -169,8 +166,9 @@ Known failure modes
   offset on the head channel enters the force estimate through the direct
   feedthrough (m_N times the bias) and as a growing trend until the dummy
   pulls it back (see Offsets).
-- With ``bias_corner``, on a slow force (low speed): the offset fit takes
-  part of the force below about 1 Hz for an offset in the first seconds.
+- With ``bias_corner`` (or told an AC-coupled sensor), on a short record
+  whose force has power below about 1 Hz: the running mean takes the
+  motion's slow acceleration for an offset in the first seconds.
 
 References
 ----------
@@ -198,15 +196,10 @@ import numpy as np
 
 from pantobench.estimators import _kalman, _tuning
 from pantobench.estimators._constraints import POSITIVE, Interval, Options
-from pantobench.estimators._decoupling import (
-    fit_lowpass,
-    forgetting_factor,
-    offset_fit_corner,
-    offset_responses,
-    startup_correction,
-)
+from pantobench.estimators._decoupling import offset_fit_corner
 from pantobench.estimators._kalman_estimator import METHODS, KalmanEstimator
 from pantobench.estimators._kalman_model import AugmentedModel, augmented_model, channel_variance
+from pantobench.estimators._offsets import remove_offsets
 from pantobench.estimators._sensor import (
     DEFAULT_NOISE_RMS,
     check_undoable,
@@ -376,8 +369,8 @@ class AugmentedKalmanFilter(KalmanEstimator):
         the whole segment through the tuned intensity.
     bias_corner : float or None
         Unknown channel offsets (see "Offsets" above): the forgetting corner
-        (Hz) of their causal least-squares fit, so that a walk slower than
-        it is followed; ``None`` (default): offsets not estimated.
+        (Hz) of their causal running-mean estimate, so that a walk slower
+        than it is followed; ``None`` (default): offsets not estimated.
         :data:`estimators._kalman_model.BIAS_CORNER` is the bandwidth the
         offline estimators' offset states use.
 
@@ -407,6 +400,10 @@ class AugmentedKalmanFilter(KalmanEstimator):
 
     _smoother = False
     _name = "akf"
+    #: The causal filter's offset estimate (:func:`estimators._offsets.offset_estimate`):
+    #: the weighted mean, which costs this filter less than the line
+    #: (``benchmarks/bench_bias.py`` measures both).
+    _offset_form = "mean"
     HYPERPARAMETERS = HYPERPARAMETERS
     RECORD_GRID = RECORD_GRID
     RECORD_MAX_EVALUATIONS = RECORD_MAX_EVALUATIONS
@@ -498,29 +495,10 @@ class AugmentedKalmanFilter(KalmanEstimator):
                             force_rw_std=hyper["force_rw_std"], dummy_std=hyper["dummy_std"])
 
     def _measurements(self, acc):
-        # the filter undoes an AC coupling on the samples (module docstring, "Offsets")
-        return acc if self._smoother else undo_ac_coupling(acc, self.sensor_, self.dt_)
-
-    def _without_offsets(self, ss, index: int, p: np.ndarray) -> np.ndarray:
-        """The filter's force deviation ``p`` with the fitted channel offsets removed.
-
-        The causal filter's offset handling (module docstring, "Offsets"):
-        exact responses of the same filter to a unit offset per channel,
-        fitted by the low-passed causal least squares with forgetting at
-        ``bias_corner`` (:func:`estimators._decoupling.offset_fit_corner`: also
-        the constant an undone AC coupling leaves). The smoother (offset
-        states in its model) and ``bias_corner=None`` with a DC-coupled
-        sensor return ``p`` as it is.
-        """
-        corner = offset_fit_corner(self.bias_corner, self.sensor_)
-        if self._smoother or corner is None:
-            return p
-        dt = self.dt_
-
-        def response(u):  # the same design's force from zero, dummy zero
-            zu = np.zeros((u.shape[0], 3))
-            zu[:, :2] = u
-            return ss.filter(zu, index=index, columns=[index])[0][:, 0]
-
-        resp = offset_responses(response, p.size, 2, dt)
-        return startup_correction(p, resp, forgetting_factor(corner, dt), fit_lowpass(dt))
+        # the filter undoes an AC coupling on the samples and removes the
+        # offsets' running mean before it sees them (module docstring, "Offsets")
+        if self._smoother:
+            return acc
+        return remove_offsets(undo_ac_coupling(acc, self.sensor_, self.dt_), self.dt_,
+                              offset_fit_corner(self.bias_corner, self.sensor_),
+                              self._offset_form)

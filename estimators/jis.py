@@ -88,10 +88,10 @@ estimate of the switch-on state along (v1, v2),
 filter's own response; the trade-off of the corner is in
 :mod:`pantobench.estimators.uio`).
 
-Offsets: as :mod:`estimators.uio` (``bias_corner``: the exact offset
-responses of this filter in the same low-passed causal least squares with
-forgetting; off by default, for the same reason and the same
-speed-dependent cost).
+Offsets: as :mod:`estimators.uio` (``bias_corner``, on by default: each
+channel's causal line-fit offset estimate leaves the samples before the
+filter, :func:`estimators._offsets.remove_offsets`; the same cost, small at
+high speed, tens of percent on a short record with much force below 1 Hz).
 
 The sensor: why the anti-alias filter is *not* in the model
 -----------------------------------------------------------
@@ -114,7 +114,7 @@ filter's 1.66 ms group delay): an approximation of the filter, not a model of
 it, which roughly halves the error through the default sensor on all three
 presets. An AC-coupled sensor is undone first, as in :mod:`estimators.uio`
 (:func:`estimators._sensor.undo_ac_coupling`; the constant its unknown
-initial state leaves is fitted like an offset).
+initial state leaves is removed like an offset).
 
 Assumptions and known failure modes
 -----------------------------------
@@ -125,7 +125,8 @@ Assumptions and known failure modes
 - ``force_variance_`` assumes the model and the noise levels are right and
   owns the noise part of the error only (above): no band is returned.
 - A constant accelerometer bias becomes a constant force offset through the
-  leak (as in :mod:`pantobench.estimators.uio`; ``benchmarks/bench_bias.py``).
+  leak unless the offsets are removed (``bias_corner``, default on; as in
+  :mod:`pantobench.estimators.uio`; ``benchmarks/bench_bias.py``).
 - The anti-alias filter is approximated by a lead, not modelled (above);
   its residual is 3.5 % of the force at 20 Hz (tested).
 
@@ -146,6 +147,7 @@ from scipy.linalg import expm
 
 from pantobench.estimators._constraints import NON_NEGATIVE, POSITIVE
 from pantobench.estimators._decoupling import (
+    BIAS_CORNER,
     BUTTERWORTH_DAMPING,
     decoupled_system,
     kalman_split,
@@ -274,9 +276,9 @@ class JointInputStateEstimator(DecouplingEstimator):
         of the switch-on state along the marginal pair
         (:func:`estimators._decoupling.startup_correction`), as in ``uio``.
     bias_corner : float or None
-        Unknown accelerometer offsets, estimated as in ``uio`` (exact offset
-        regressors in the same causal least squares, exponential forgetting
-        at this corner, Hz); ``None``: no offset estimate. Default
+        Unknown accelerometer offsets, removed from the samples as in
+        ``uio`` (causal line-fit estimate with forgetting at this corner,
+        Hz); ``None``: no offset estimate. Default
         :data:`estimators._decoupling.BIAS_CORNER`.
 
     Attributes
@@ -318,7 +320,7 @@ class JointInputStateEstimator(DecouplingEstimator):
     }
 
     def __init__(self, corner=0.05, leak_damping=BUTTERWORTH_DAMPING, acc_noise_std=None,
-                 process_noise=0.0, unknown_start=True, bias_corner=None):
+                 process_noise=0.0, unknown_start=True, bias_corner=BIAS_CORNER):
         self.corner = corner
         self.leak_damping = leak_damping
         self.acc_noise_std = acc_noise_std
@@ -372,7 +374,6 @@ class JointInputStateEstimator(DecouplingEstimator):
         f, ell, h, j = self.system_
         filt = LinearFilter.from_discrete(f, ell, np.zeros_like(ell), h, j)
         out = filt.run(self._input(acc))
-        p = self._corrected(out[:, 0], filt, acc.shape[1],
-                            (f, h[:1]) if self.unknown_start else None)
+        p = self._corrected(out[:, 0], (f, h[:1]) if self.unknown_start else None)
         # no variance: P^d leaves out the biases that dominate the error (module docstring)
         return Estimate(force=static_force + p, states=out[:, 1:])

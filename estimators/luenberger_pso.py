@@ -84,11 +84,15 @@ default keeps the unconstrained search.
 
 Unknown offsets: an accelerometer offset (never told) enters as a step at
 the switch-on and decays with the same slow poles, so this observer is not
-offset-robust; de-bias the record first. Two remedies were measured and
+offset-robust; de-bias the record first. Three remedies were measured and
 left out because they cost more than they save: offset states placed by the
 PSO (tuned on training records with offsets) end up as slow as the chain's
-poles, and a causal least-squares offset estimate (as ``uio`` has) absorbs
-the force's slow part.
+poles; a causal least-squares offset estimate on the force absorbs the
+force's slow part; and the samples' causal offset estimate that ``uio``,
+``jis`` (line) and ``akf`` (mean) use (:mod:`estimators._offsets`) makes the
+estimate offset-free but, fed through this observer's slow poles, costs
+more on the offset-free record at high speed than a 0.1 m/s² offset does
+(``benchmarks/bench_bias.py`` shows the offset's cost per speed).
 
 The sensor
 ----------
@@ -109,8 +113,8 @@ The inverse's unknown initial state leaves a constant per channel, which
 enters like a small offset (its switch-on transient decays with the
 observer's poles; its constant force error is the mean the dynamic scores
 remove), and it turns the white noise into a slow random walk of intensity
-``ω_c² noise_rms² dt`` per s. No constant is fitted: the causal offset fit
-absorbs the force's slow part here (see "Unknown offsets" above). A
+``ω_c² noise_rms² dt`` per s. No constant is removed: the offset estimates
+cost more here than they save (see "Unknown offsets" above). A
 DC-coupled sensor's samples pass unchanged, bit for bit.
 
 Placement and verification

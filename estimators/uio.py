@@ -70,33 +70,31 @@ switch-on to a few N; the fast leak roughly triples the error of a settled
 estimator (its phase tail ``2 ζ_c f_c / f`` reaches the span-passing band),
 while the least-squares start costs dynamic accuracy during the first
 seconds only. 0.05 Hz gives the best settled accuracy short of 0.03 Hz,
-whose bias sensitivity is about 3x worse (the offset grows as ``1/f_c²``).
-De-bias the accelerations first. These trade-offs were chosen on
+whose bias sensitivity is about 3x worse (the offset grows as ``1/f_c²``;
+see "Offsets" for what removes it). These trade-offs were chosen on
 ``synthetic_training`` records of the three presets (never the scoring
 seeds); ``benchmarks/bench_bias.py`` and ``benchmarks/scenarios.py``
 measure the offsets and the mid-run start on the EN 50318 replay.
 
 Offsets
 -------
-A constant offset ``b`` on the accelerations adds ``Σ b_i r_i[k]`` to the
-force estimate, ``r_i`` the observer's exact response to a unit offset on
-channel i from the first sample
-(:func:`estimators._decoupling.offset_responses`; the leak turns it into a
-slowly settling force offset). With ``bias_corner`` (Hz) those responses join
-the switch-on regressors of the causal least squares, which weighs the past
-with an exponential forgetting at ``bias_corner`` so that a slow walk is
-followed, and which is fitted on the estimate and the regressors low-passed
-alike (:func:`estimators._decoupling.fit_lowpass`: the offsets stay, the
-force's and the noise's content that a raw fit absorbed goes); the offsets
-then leave the estimate exactly (the regressors are the observer's own
-responses). Off by default: in the first seconds after a switch-on an offset
-on the head channel is still confounded with slow force
-(:mod:`estimators._kalman_model` says which combination), so force content
-below about 1 Hz is partly removed with it. The cost on the bias-free case
-therefore depends on the force's spectrum: small, even a gain, when its power
-lies well above 1 Hz (high speed), several times the error when the span
-passing is near 0.5 Hz (low speed); ``benchmarks/bench_bias.py`` measures it
-per speed. Without the estimate, de-bias the accelerations first (a
+Unknown accelerometer offsets (a MEMS sensor's zero-g offset, never told)
+leave the samples before the observer (``bias_corner``, on by default at
+:data:`estimators._decoupling.BIAS_CORNER`): each channel's offset is the
+slope of the weighted least-squares line through its running integral over
+the last ``1 / (2π bias_corner)`` seconds (:func:`estimators._offsets.remove_offsets`,
+form ``"line"``: the motion is bounded, so the integrated acceleration is a
+bounded velocity plus the unknown start velocity plus ``b t``). The estimate
+reproduces a constant exactly, so the observer does not see a constant
+offset at all, and it follows a walk slower than the corner. Without it, a
+constant offset becomes a force offset through the leak (growing as
+``1/f_c²``) and a transient after the switch-on. The price is the motion's
+own slow acceleration, which the line takes for an offset: nearly nothing
+at 200-300 km/h on the EN 50318 replay, tens of percent where the record is
+short and the force has much power below 1 Hz (100 km/h, span passing at
+0.46 Hz; a switch-on 1 s before the window); the mean that ``akf`` uses
+costs this observer more (``benchmarks/bench_bias.py`` prints both).
+``bias_corner=None`` turns it off: de-bias the accelerations first then (a
 DC-coupled sensor's mean at standstill).
 
 The sensor
@@ -109,7 +107,7 @@ filter in the model the feedthrough D vanishes and with it the decoupling
 1.66 ms for the default sensor), which roughly halves the settled error.
 An AC-coupled sensor's high-pass is undone on the samples first
 (:func:`estimators._sensor.undo_ac_coupling`, the exact inverse at ``dt``);
-the constant its unknown initial state leaves is fitted like an offset,
+the constant its unknown initial state leaves is removed like an offset,
 at ``bias_corner`` or the default :data:`estimators._decoupling.BIAS_CORNER`
 (:func:`estimators._decoupling.offset_fit_corner`).
 
@@ -157,6 +155,7 @@ import numpy as np
 
 from pantobench.estimators._constraints import NON_NEGATIVE, POSITIVE, Interval
 from pantobench.estimators._decoupling import (
+    BIAS_CORNER,
     BUTTERWORTH_DAMPING,
     decoupled_system,
     kalman_split,
@@ -201,11 +200,10 @@ class UnknownInputObserver(DecouplingEstimator):
         error to the leak (4.5 s time constant at the default corner).
     bias_corner : float or None
         Unknown accelerometer offsets (see "Offsets" in the module
-        docstring): the offset of each channel is estimated with the
-        switch-on state by the same causal least squares, with exponential
-        forgetting at this corner (Hz) so that a slow bias walk is followed.
-        ``None``: no offset estimate (and no forgetting). Default
-        :data:`estimators._decoupling.BIAS_CORNER`.
+        docstring): the forgetting corner (Hz) of each channel's causal
+        offset estimate, removed from the samples before the observer, so
+        that a bias walk slower than it is followed. ``None``: no offset
+        estimate. Default :data:`estimators._decoupling.BIAS_CORNER`.
 
     Attributes
     ----------
@@ -240,7 +238,7 @@ class UnknownInputObserver(DecouplingEstimator):
     }
 
     def __init__(self, corner=0.05, leak_damping=BUTTERWORTH_DAMPING, poles=None,
-                 min_damping=0.7, unknown_start=True, bias_corner=None):
+                 min_damping=0.7, unknown_start=True, bias_corner=BIAS_CORNER):
         self.corner = corner
         self.leak_damping = leak_damping
         self.poles = poles
@@ -292,5 +290,5 @@ class UnknownInputObserver(DecouplingEstimator):
         filt = LinearFilter.from_continuous(f, g, h, j, self.dt_)
         out, states = filt.run(self._input(acc), states=True)
         start = (expm(f * self.dt_), h) if self.unknown_start and self.corner > 0 else None
-        return Estimate(force=static_force + self._corrected(out[:, 0], filt, acc.shape[1], start),
+        return Estimate(force=static_force + self._corrected(out[:, 0], start),
                         states=states)

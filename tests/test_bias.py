@@ -204,38 +204,45 @@ def test_ac_coupled_sensor_gets_no_offset_states():
     assert aug.n_filter == 2 * (IEPE.aa_order + IEPE.ac_order)
 
 
-def test_lowpassed_offset_fit_recovers_the_coefficients_of_exact_regressors():
-    # p0 = G'θ with no force: the low-passed fit (the same causal filter on both
-    # sides) finds θ, so the corrected estimate vanishes once the fit has data;
-    # before, the ridge (1e-10) dominates the nearly collinear filtered columns
-    # (measured 2.6e-3 between 0.5 and 1 s, 4.4e-5 between 1 and 1.5 s)
-    from pantobench.estimators._decoupling import fit_lowpass, startup_correction
+@pytest.mark.parametrize("form", ["mean", "line"])
+def test_offset_estimate_reproduces_a_constant_and_is_causal(form):
+    # linear and exact on a constant (b̂(a + b) = b̂(a) + b), so the corrected
+    # samples do not see the offset at all; sample k uses samples <= k only
+    from pantobench.estimators._offsets import offset_estimate, remove_offsets
 
-    dt, n = 1e-3, 4000
-    t = np.arange(n) * dt
-    g = np.vstack([np.ones(n), np.exp(-t / 4.5), t * np.exp(-t / 4.5)])
-    theta = np.array([3.0, -2.0, 0.5])
-    out = startup_correction(theta @ g, g, None, fit_lowpass(dt))
-    np.testing.assert_allclose(out[1000:], 0.0, atol=1e-4)
-    np.testing.assert_allclose(out[3000:], 0.0, atol=1e-7)
-    # the same fit on the raw estimate is exact as well (the filter changes the
-    # weights, not the solution)
-    np.testing.assert_allclose(startup_correction(theta @ g, g)[1000:], 0.0, atol=1e-4)
+    rng = np.random.default_rng(3)
+    dt, n = 1e-3, 6000
+    a = rng.normal(size=(n, 2))
+    b = np.array([0.5, -0.1])
+    np.testing.assert_allclose(offset_estimate(a + b, dt, 0.03, form) - b,
+                               offset_estimate(a, dt, 0.03, form), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(remove_offsets(a + b, dt, 0.03, form),
+                               remove_offsets(a, dt, 0.03, form), rtol=0, atol=1e-10)
+    changed = a.copy()
+    changed[3000:] += 1.0
+    np.testing.assert_array_equal(offset_estimate(changed, dt, 0.03, form)[:3000],
+                                  offset_estimate(a, dt, 0.03, form)[:3000])
+    np.testing.assert_array_equal(remove_offsets(a, dt, None, form), a)
 
 
-@pytest.mark.parametrize("name", ["akf", "uio", "jis"])
-def test_causal_offset_fit_removes_a_constant_offset_exactly(name):
-    # the estimators are linear in the accelerations and the offset responses
-    # are their exact responses to a unit offset: a constant offset changes the
-    # corrected estimate only through the ridge of the least squares, which
-    # matters while the filtered regressors are nearly collinear (after 1.5 s
-    # measured at most 3.8e-5 N akf, 1.7e-3 N uio, 7.3e-3 N jis; force std 25 N)
-    model = Pantograph.preset("seed")
-    tr = synthetic_training(model, 1e-3, seed=5, duration=3.0, sensor=Accelerometer())
-    est = estimators.get(name)(bias_corner=0.03).fit(model, 1e-3, sensor=Accelerometer())
-    moved = (est.estimate(tr.acc + np.array([0.5, -0.5]), 120.0).force
-             - est.estimate(tr.acc, 120.0).force)
-    assert np.abs(moved[1500:]).max() < 1e-3 * np.std(tr.force)
+def test_offset_estimates_on_a_sine_motion_match_their_analytic_error():
+    # a = cos(ωt) (velocity sin(ωt)/ω, bounded) + b: the weighted mean's error
+    # settles to the first-order low-pass of the cosine, amplitude
+    # 1/sqrt(1 + (ωτ)²); the line through the integral fits the unknown start
+    # velocity too, and its error is smaller by about ωτ again
+    from pantobench.estimators._offsets import offset_estimate
+
+    dt, f, corner = 1e-3, 0.46, 0.03
+    t = np.arange(0, 120.0, dt)
+    w, tau = 2 * np.pi * f, 1 / (2 * np.pi * corner)
+    a = (np.cos(w * t) + 0.2)[:, None]
+    late = t > 10 * tau  # the start forgotten to exp(-10)
+    err_mean = offset_estimate(a, dt, corner, "mean")[late, 0] - 0.2
+    err_line = offset_estimate(a, dt, corner, "line")[late, 0] - 0.2
+    amp_mean = np.sqrt(2) * np.std(err_mean)
+    np.testing.assert_allclose(amp_mean, 1 / np.sqrt(1 + (w * tau) ** 2), rtol=0.01)
+    assert np.sqrt(2) * np.std(err_line) < 2 * amp_mean / (w * tau)
+    assert abs(err_line.mean()) < 1e-3 and abs(err_mean.mean()) < 1e-3
 
 
 def test_undo_ac_coupling_inverts_the_sensor_up_to_a_constant():
@@ -281,9 +288,9 @@ def test_told_an_ac_coupled_sensor_the_causal_estimators_undo_it_and_fit_its_sta
     want = ref.estimate(tr.acc, 120.0).force
     got = told.estimate(acc, 120.0).force
     assert np.abs(signal.sosfilt(hp, tr.acc, axis=0) - tr.acc).max() > 0.05  # a real high-pass
-    # after 1.5 s the two fits agree to their ridge (measured at most 6e-7 N akf,
-    # 3.2e-4 N uio, 1.5e-3 N jis; before, up to 1.1 N while the fit has little data)
-    np.testing.assert_allclose(got[1500:], want[1500:], atol=5e-3)
+    # the undone coupling leaves an exact constant, which the offset estimate
+    # reproduces: the two agree to rounding from the first sample
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
 
 
 def _coupled_record(duration=6.0):

@@ -79,16 +79,19 @@ THRESHOLDS: dict[str, dict[str, float]] = {
         "ood:seed+10%": 0.122, "ood:benchmark-3mass": 0.043,
         "ood:benchmark-3mass+10%": 0.126, "bias:seed": 0.054,
         "bias:benchmark-3mass": 0.074},
-    # measured 0.0803, 0.0813, 0.0780, 0.1066, 0.0621, 0.0951; bias: 1.8014, 2.4634
-    "uio": {"seed": 0.104, "benchmark-3mass": 0.105, "ood:seed": 0.101, "ood:seed+10%": 0.138,
-        "lead:seed": 0.090, "lead:benchmark-3mass": 0.091,  # lead: 0.0696, 0.0700
-        "ood:benchmark-3mass": 0.080, "ood:benchmark-3mass+10%": 0.123,
-        "bias:seed": 2.341, "bias:benchmark-3mass": 3.202},
-    # measured 0.0804, 0.0808, 0.0765, 0.1107, 0.0636, 0.1009; bias: 1.6810, 0.0667
-    "jis": {"seed": 0.104, "benchmark-3mass": 0.105, "ood:seed": 0.099, "ood:seed+10%": 0.143,
-        "lead:seed": 0.090, "lead:benchmark-3mass": 0.092,  # lead: 0.0693, 0.0714
-        "ood:benchmark-3mass": 0.082, "ood:benchmark-3mass+10%": 0.131,
-        "bias:seed": 2.185, "bias:benchmark-3mass": 0.086},
+    # re-measured with the offsets removed from the samples (bias_corner default):
+    # 0.1144, 0.0897, 0.0845, 0.1088, 0.0637, 0.0936; bias: 0.0789, 0.0934
+    # (without: 0.0803, 0.0813, 0.0780, 0.1066, 0.0621, 0.0951; bias: 1.8014, 2.4634)
+    "uio": {"seed": 0.148, "benchmark-3mass": 0.116, "ood:seed": 0.109, "ood:seed+10%": 0.141,
+        "lead:seed": 0.177, "lead:benchmark-3mass": 0.228,  # lead: 0.1365, 0.1759
+        "ood:benchmark-3mass": 0.082, "ood:benchmark-3mass+10%": 0.121,
+        "bias:seed": 0.102, "bias:benchmark-3mass": 0.121},
+    # re-measured as uio: 0.1108, 0.0917, 0.0817, 0.1121, 0.0615, 0.0977; bias: 0.0761, 0.0803
+    # (without: 0.0804, 0.0808, 0.0765, 0.1107, 0.0636, 0.1009; bias: 1.6810, 0.0667)
+    "jis": {"seed": 0.144, "benchmark-3mass": 0.119, "ood:seed": 0.106, "ood:seed+10%": 0.145,
+        "lead:seed": 0.172, "lead:benchmark-3mass": 0.217,  # lead: 0.1328, 0.1676
+        "ood:benchmark-3mass": 0.079, "ood:benchmark-3mass+10%": 0.127,
+        "bias:seed": 0.098, "bias:benchmark-3mass": 0.104},
 }
 
 BUILTINS = ("luenberger-pso", "akf", "akf-rts", "gplfm", "uio", "jis", "inertial")

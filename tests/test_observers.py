@@ -353,7 +353,8 @@ def test_uio_and_jis_fit_and_score_at_coarser_sample_times(models, name, dt):
 def test_uio_decoupling_is_exact_without_regularisation(models, name):
     model = models[name]
     acc, force = sine_record(model, 3.0)
-    est = UnknownInputObserver(corner=0.0).fit(model, DT)
+    # the decoupling alone: no leak, no offset estimate on the samples
+    est = UnknownInputObserver(corner=0.0, bias_corner=None).fit(model, DT)
     p = est.estimate(acc, model.static_force).force
     err = np.sqrt(np.mean((p[2000:] - force[2000:]) ** 2)) / (20.0 / np.sqrt(2))
     assert err < 1e-3, err  # measured 1.4e-5 to 6.6e-5
@@ -411,10 +412,11 @@ def test_jis_recovers_a_sinusoid_and_is_stable(models, jis_fitted, name):
     acc, force = sine_record(model, 3.0)
     out = est.estimate(acc, model.static_force)
     err = np.sqrt(np.mean((out.force[2000:] - force[2000:]) ** 2)) / (20.0 / np.sqrt(2))
-    # the least-squares start absorbs a little of the sine over the first seconds
-    # (its price on a record that really starts at rest): measured 0.044-0.049
+    # the least-squares start and the offset estimate absorb a little of the sine
+    # over the first seconds (their price on a record that really starts at
+    # rest): measured 0.041-0.065
     assert err < 0.1, err
-    known = JointInputStateEstimator(unknown_start=False).fit(model, DT)
+    known = JointInputStateEstimator(unknown_start=False, bias_corner=None).fit(model, DT)
     out0 = known.estimate(acc, model.static_force)
     err0 = np.sqrt(np.mean((out0.force[2000:] - force[2000:]) ** 2)) / (20.0 / np.sqrt(2))
     assert err0 < 0.05, err0  # measured 0.013-0.017 (ZOH model of an FOH force + leak)

@@ -115,7 +115,12 @@ def test_startup_correction_is_causal_and_length_independent():
 @pytest.mark.parametrize("cls", [UnknownInputObserver, JointInputStateEstimator])
 def test_switched_on_at_a_slow_crest(name, cls):
     """Switched on where a 0.4 Hz force component peaks: the leak alone is tens of N off
-    2-4 s later (measured 23-99 N RMS), the least-squares start about 9 N (8.6-9.1 N)."""
+    2-4 s later (measured 23-99 N RMS), the least-squares start about 9 N (8.6-9.1 N).
+
+    The start mechanism without the offset estimate; with it (the default) the
+    motion's slow acceleration is partly taken for an offset: measured 11-16 N
+    switched on at the crest, 3.8-8.8 N from rest.
+    """
     model = Pantograph.preset(name)
     t = np.arange(0.0, 15.0, DT)
     force = (model.static_force + 25 * np.sin(2 * np.pi * 1.3 * t)
@@ -125,9 +130,11 @@ def test_switched_on_at_a_slow_crest(name, cls):
     win = slice(2000, 4000)
     rms = {}
     for start in (True, False):
-        est = cls(unknown_start=start).fit(model, DT)
+        est = cls(unknown_start=start, bias_corner=None).fit(model, DT)
         mid = est.estimate(acc[k0:], model.static_force).force
         rms[start] = np.sqrt(np.mean((mid[win] - force[k0:][win]) ** 2))
         rest = est.estimate(acc, model.static_force).force[k0:]
         assert np.sqrt(np.mean((rest[win] - force[k0:][win]) ** 2)) < 5.0  # measured 2.3-3.8
     assert rms[True] < 12.0 and rms[False] > 20.0, rms
+    mid = cls().fit(model, DT).estimate(acc[k0:], model.static_force).force
+    assert np.sqrt(np.mean((mid[win] - force[k0:][win]) ** 2)) < 20.0
