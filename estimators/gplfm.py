@@ -169,6 +169,12 @@ Known failure modes
   the likelihood, cannot see; a prior with less power below the band would.
 - Model errors, head mass above all, bias the force above the head-suspension
   resonance one for one.
+- Sample rates above 1 kHz with the offset states (the default): the
+  smoothed head-channel offset takes part of the head's real mean
+  acceleration over a short record (the force-parabola direction), the more
+  the higher the rate, and the error grows with it; without the states, or
+  with a stronger ``dummy_force``, it does not (``benchmarks/bench_rate.py``;
+  docs/estimation.md, section 6).
 """
 
 from __future__ import annotations
