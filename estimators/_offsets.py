@@ -7,9 +7,8 @@ the contract never tells it. What the data does tell: the pantograph's
 motion is bounded, so its true acceleration has no lasting mean. Over the
 samples up to ``t`` the measured velocity ``V(t) = ∫₀ᵗ (a + b) = v(t) - v(0)
 + b t`` is a bounded function plus the line ``b t``; the offset is the
-line's slope, known to within about ``|v(t) - v(0)| / t`` (a few hundredths
-of a m/s² after a few seconds on the EN 50318 replay, whose head velocity
-swings ±0.1-0.5 m/s). This is much better conditioned than fitting the
+line's slope, known to within about ``|v(t) - v(0)| / t``. This is much
+better conditioned than fitting the
 offset where it ends up, in the force estimate: there it competes with the
 force's slow content (span passing, 0.46 Hz at 100 km/h), which is large,
 while in the accelerations that same content is small (``a = ω² x``).
@@ -22,8 +21,10 @@ estimator's ``bias_corner``, so that a slow walk is followed over ``τ``):
   through its value at the window's start; error ``(v(t) - v(t-τ)) / τ``);
 * ``"line"`` -- the slope of the weighted least-squares line through ``V``
   (the unknown ``v(0)`` fitted too; error about ``v_amp / (ω τ²)`` for a
-  motion of frequency ω, smaller than the mean's, but noisier in the first
-  tenths of a second, when the line rests on few samples).
+  motion of frequency ω, smaller than the mean's; in the first samples the
+  line rests on few points and takes their own acceleration for the
+  offset: through two points it is exact, so the first two corrected
+  samples are zero).
 
 Both are linear and reproduce a constant exactly, ``b̂(a + b) = b̂(a) + b``,
 so the corrected samples ``a + b - b̂`` do not depend on a constant offset at
@@ -45,10 +46,12 @@ import numpy as np
 FORMS = ("mean", "line")
 
 
-def _weighted_sums(x: np.ndarray, lam: float) -> np.ndarray:
-    """``s[k] = Σ_{j<=k} λ^(k-j) x[j]`` along axis 0 (one recursive pass)."""
+def _weighted_sums(x: np.ndarray, lam: float, delayed: float = 0.0) -> np.ndarray:
+    """``s[k] = λ s[k-1] + x[k]`` along axis 0, or ``λ s[k-1] + delayed·x[k-1]`` when given."""
     from scipy.signal import lfilter
 
+    if delayed:
+        return lfilter([0.0, lam * delayed], [1.0, -lam], x, axis=0)
     return lfilter([1.0], [1.0, -lam], x, axis=0)
 
 
@@ -72,24 +75,35 @@ def offset_estimate(acc, dt: float, corner_hz: float, form: str) -> np.ndarray:
     ndarray, shape (n, channels)
         ``b̂``; its first sample is the first measurement (one sample explains
         itself).
+
+    Raises
+    ------
+    ValueError
+        If ``acc`` is not two-dimensional or ``form`` is unknown.
     """
     acc = np.asarray(acc, dtype=float)
+    if acc.ndim != 2:
+        raise ValueError(f"acc must be (samples, channels), got shape {acc.shape}")
+    if form not in FORMS:
+        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
     lam = float(np.exp(-2.0 * np.pi * float(corner_hz) * float(dt)))
-    ones = np.ones((acc.shape[0], 1))
-    s0 = _weighted_sums(ones, lam)
+    s0 = _weighted_sums(np.ones((acc.shape[0], 1)), lam)
     if form == "mean":
         return _weighted_sums(acc, lam) / s0
-    if form != "line":
-        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
-    # time from the first sample: the sums stay well scaled on long records
-    t = np.arange(acc.shape[0], dtype=float)[:, None] * dt
+    # the line V = c + b t through the running integral, in the age u = t_k - t_j
+    # of each sample (V = c' - b u): the weighted sums of u and u² stay bounded
+    # by the memory τ however long the record, so the normal equations do not
+    # lose digits as t grows (what rounding remains comes from the running
+    # integral itself); the slope is minus the slope in u
     vel = np.cumsum(acc, axis=0) * dt
-    s1, s2 = _weighted_sums(t, lam), _weighted_sums(t * t, lam)
-    sv, stv = _weighted_sums(vel, lam), _weighted_sums(t * vel, lam)
+    s1 = _weighted_sums(s0, lam, delayed=dt)  # Σ λ^(k-j) u_j
+    s2 = _weighted_sums(2.0 * dt * s1 + dt * dt * s0, lam, delayed=1.0)  # Σ λ^(k-j) u_j²
+    sv = _weighted_sums(vel, lam)
+    suv = _weighted_sums(sv, lam, delayed=dt)  # Σ λ^(k-j) u_j V_j
     den = s0 * s2 - s1 * s1
     slope = np.empty_like(acc)
     ok = den[:, 0] > 0.0
-    slope[ok] = (s0[ok] * stv[ok] - s1[ok] * sv[ok]) / den[ok]
+    slope[ok] = -(s0[ok] * suv[ok] - s1[ok] * sv[ok]) / den[ok]
     slope[~ok] = acc[~ok]  # the first sample: no line through one point
     return slope
 
@@ -114,6 +128,8 @@ def remove_offsets(acc, dt: float, corner_hz: float | None, form: str) -> np.nda
     ndarray, shape (n, channels)
     """
     acc = np.array(acc, dtype=float)
+    if form not in FORMS:
+        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
     if corner_hz is None:
         return acc
     return acc - offset_estimate(acc, dt, corner_hz, form)

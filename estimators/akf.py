@@ -76,10 +76,10 @@ then does not depend on a constant offset at all, and follows a walk slower
 than the corner. The price is the motion's own slow acceleration, which the
 running mean takes for an offset in the first seconds and which this filter
 remembers long (its dummy measurement pulls a spurious displacement back
-slowly): small at high speed, large on a short record whose force has power
-below about 1 Hz (a switch-on 1 s before the window, a broadband force from
-0.3 Hz, the EN 50318 replay at 100 km/h), which is why it stays off by
-default; the line form that ``uio`` and ``jis`` use costs this filter more
+slowly): nothing at 300 km/h on the EN 50318 replay, about 1.2-1.3x at
+100-200 km/h, about 4x on a broadband force from 0.3 Hz and 20x on a
+switch-on 1 s before the window (the conformance suite's records), which is
+why it stays off by default; the line form that ``uio`` and ``jis`` use costs this filter more
 (``benchmarks/bench_bias.py`` prints both per speed). ``Estimate.variance``
 is that of the filter on the corrected samples (the offset estimate's error
 is not in it).
@@ -462,7 +462,7 @@ class AugmentedKalmanFilter(KalmanEstimator):
         r = None if self.acc_noise_std is None else float(self.acc_noise_std)
         force_rw_std = force_rw_std * self._noise_scale(sensor)
         # offset and AC-coupling states in the smoother's model only; the filter
-        # undoes the coupling and fits the offsets afterwards (module docstring)
+        # undoes the coupling and removes the offsets from the samples (module docstring)
         smoother = self._smoother
         aug = random_walk_model(model, dt, force_rw_std=force_rw_std, acc_noise_std=r,
                                 dummy_std=dummy_std, prior=True,

@@ -89,11 +89,12 @@ reproduces a constant exactly, so the observer does not see a constant
 offset at all, and it follows a walk slower than the corner. Without it, a
 constant offset becomes a force offset through the leak (growing as
 ``1/f_c²``) and a transient after the switch-on. The price is the motion's
-own slow acceleration, which the line takes for an offset: nearly nothing
-at 200-300 km/h on the EN 50318 replay, tens of percent where the record is
-short and the force has much power below 1 Hz (100 km/h, span passing at
-0.46 Hz; a switch-on 1 s before the window); the mean that ``akf`` uses
-costs this observer more (``benchmarks/bench_bias.py`` prints both).
+own slow acceleration, which the line takes for an offset: a few percent
+at 200-300 km/h on the EN 50318 replay, more where the record is short and
+the force has much power below 1 Hz (about 1.4x at 100 km/h, span passing
+at 0.46 Hz; about 2x on the conformance suite's switch-on 1 s before the
+window); the mean that ``akf`` uses costs this observer more
+(``benchmarks/bench_bias.py`` prints both).
 ``bias_corner=None`` turns it off: de-bias the accelerations first then (a
 DC-coupled sensor's mean at standstill).
 

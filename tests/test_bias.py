@@ -179,12 +179,15 @@ def test_offset_states_fast_path_equals_filterpy():
                                    ref.estimate(acc, 120.0).force, atol=5e-7)
 
 
-@pytest.mark.parametrize("name", ["akf", "akf-rts", "uio", "jis"])
-def test_offset_handling_makes_an_offset_nearly_invisible(name):
+@pytest.mark.parametrize("name, bound", [
+    # the smoother's offset states learn it from the record (2 % of the force std)
+    ("akf-rts", 0.02),
+    # the causal estimators remove a constant from the samples exactly (rounding)
+    ("akf", 1e-9), ("uio", 1e-9), ("jis", 1e-9)])
+def test_offset_handling_makes_an_offset_nearly_invisible(name, bound):
     # a constant offset of (0.5, -0.5) m/s² moves the estimate (after 2 s) by less
-    # than 2 % of the force std once the estimator estimates offsets (measured
-    # 1.2 % for the causal akf, which learns it from the first samples); without,
-    # by 10-300 %
+    # than the bound (a fraction of the force std) once the estimator estimates
+    # offsets; without, by 10-300 %
     model = Pantograph.preset("seed")
     tr = synthetic_training(model, 1e-3, seed=5, duration=6.0, sensor=Accelerometer())
     acc, off = tr.acc, tr.acc + np.array([0.5, -0.5])
@@ -195,7 +198,7 @@ def test_offset_handling_makes_an_offset_nearly_invisible(name):
                                                           sensor=Accelerometer())
         d = est.estimate(off, 120.0).force - est.estimate(acc, 120.0).force
         moved[corner] = np.std(d[2000:]) / sd
-    assert moved[0.03] < 0.02 and moved[None] > 0.1, moved
+    assert moved[0.03] < bound and moved[None] > 0.1, moved
 
 
 def test_ac_coupled_sensor_gets_no_offset_states():
@@ -223,6 +226,13 @@ def test_offset_estimate_reproduces_a_constant_and_is_causal(form):
     np.testing.assert_array_equal(offset_estimate(changed, dt, 0.03, form)[:3000],
                                   offset_estimate(a, dt, 0.03, form)[:3000])
     np.testing.assert_array_equal(remove_offsets(a, dt, None, form), a)
+    # one sample explains itself (the line through two points as well)
+    first = 2 if form == "line" else 1
+    np.testing.assert_allclose(remove_offsets(a, dt, 0.03, form)[:first], 0.0, atol=1e-12)
+    with pytest.raises(ValueError, match="samples, channels"):
+        offset_estimate(a[:, 0], dt, 0.03, form)
+    with pytest.raises(ValueError, match="form"):
+        remove_offsets(a, dt, None, "median")
 
 
 def test_offset_estimates_on_a_sine_motion_match_their_analytic_error():
@@ -263,12 +273,12 @@ def test_undo_ac_coupling_inverts_the_sensor_up_to_a_constant():
 
 
 @pytest.mark.parametrize("name", ["akf", "uio", "jis"])
-def test_told_an_ac_coupled_sensor_the_causal_estimators_undo_it_and_fit_its_state(name):
+def test_told_an_ac_coupled_sensor_the_causal_estimators_undo_it_and_remove_its_state(name):
     # a record through the IEPE front end (here: the DC record high-passed by the
     # coupling discretised at dt, started at rest): told the coupling, the
-    # estimate is the DC-coupled estimator's with its offset fit at the default
-    # corner (the undone coupling leaves a constant per channel, which the fit
-    # removes as exactly as it removes an offset)
+    # estimate is the DC-coupled estimator's with its offset estimate at the
+    # default corner (the undone coupling leaves a constant per channel, which
+    # the estimate removes as exactly as it removes an offset)
     from dataclasses import replace
 
     from pantobench.estimators._decoupling import BIAS_CORNER

@@ -261,7 +261,7 @@ def test_fast_path_equals_filterpy(name, preset, records, fitted):
     slow = slow_est.estimate(acc, rec.static_force)
     _assert_close(fast, slow, f"{name} on {preset}")
     if name == "akf-rts":  # the smoothed variance rises to the filtered one at the end
-        # the filter of the same model (its offset states: akf fits offsets without them)
+        # the filter of the same model (its offset states: akf removes offsets from the samples)
         z = np.zeros((acc.shape[0], 3))
         z[:, :2] = acc
         i = fast_est.augmented_.force_index

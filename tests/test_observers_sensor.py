@@ -136,5 +136,8 @@ def test_switched_on_at_a_slow_crest(name, cls):
         rest = est.estimate(acc, model.static_force).force[k0:]
         assert np.sqrt(np.mean((rest[win] - force[k0:][win]) ** 2)) < 5.0  # measured 2.3-3.8
     assert rms[True] < 12.0 and rms[False] > 20.0, rms
-    mid = cls().fit(model, DT).estimate(acc[k0:], model.static_force).force
+    est = cls().fit(model, DT)
+    mid = est.estimate(acc[k0:], model.static_force).force
     assert np.sqrt(np.mean((mid[win] - force[k0:][win]) ** 2)) < 20.0
+    rest = est.estimate(acc, model.static_force).force[k0:]
+    assert np.sqrt(np.mean((rest[win] - force[k0:][win]) ** 2)) < 12.0
