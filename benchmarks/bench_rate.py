@@ -6,11 +6,25 @@ rate divides) drives the nominal ``seed`` pantograph; the logger is switched
 on ``LEAD_S`` seconds before the report window; the default accelerometer at
 each rate (anti-alias cutoff a quarter of the rate), told to the estimator,
 no offset. Per rate, ``gplfm`` is fitted once with its defaults (offset
-states at 0.03 Hz, dummy 200 N / k_N); the variants keep those fitted
-hyperparameters (``length_scale``, ``force_std``) and change one thing:
+states at 0.03 Hz, dummy 200 N / k_N, Matérn hyperparameters by maximum
+likelihood of its 0.3-20 Hz training record); the variants change one thing:
 
-* ``offsets off`` -- ``bias_corner=None`` (no offset states);
-* ``dummy <F> N`` -- the dummy deflection's std as a force.
+* ``offsets off`` -- ``bias_corner=None`` (no offset states), the fitted
+  hyperparameters kept;
+* ``dummy <F> N`` -- the dummy deflection's std as a force, the fitted
+  hyperparameters kept;
+* ``tuning=record`` -- the hyperparameters by maximum likelihood of each
+  scored record's own accelerations (whole record);
+* ``aa 250 Hz`` -- the sensor's anti-alias cutoff held at the 1 kHz
+  sensor's 250 Hz (record and design alike).
+
+What the rows show: the contact force at 300 km/h has a sizeable part above
+the 20 Hz that the training force spans (:func:`force_bands`, printed first),
+which the fitted Matérn prior (ℓ about 0.06 s) all but forbids;
+the 1 kHz sensor's filter and noise hide most of the accelerations it
+causes, the 2 and 5 kHz sensors show them, and the smoother, which may not
+explain them as force, bends its slow estimate, which the offset states
+leave free (the head-offset column).
 
 Each cell is the median dynamic NRMSE over ``DRAWS`` noise draws; the column
 ``head offset`` is the smoothed estimate of the head channel's offset (m/s²,
@@ -34,7 +48,27 @@ from _cli import entry, finish
 LEAD_S = 2.0
 NOISE_SEED = 20261218
 TRUTH_DT = 1e-4
-DUMMIES = (20.0, 50.0, 100.0, 200.0, 400.0)
+DUMMIES = (20.0, 100.0, 400.0)
+#: Anti-alias cutoff of the ``aa 250 Hz`` variant (the default at 1 kHz).
+AA_FIXED_HZ = 250.0
+
+
+def force_bands(bands=((0, 20), (20, 100), (100, 250), (250, 1000))) -> dict:
+    """RMS (N) of the 300 km/h truth's dynamic contact force per band (Hz), Welch estimate."""
+    from scipy.signal import welch
+
+    from pantobench.plant import Catenary, Pantograph
+    from pantobench.plant.coupled import run
+
+    rec = run(Catenary.preset("en50318-2002"), Pantograph.preset("en50318-2mass"), 300.0,
+              dt=TRUTH_DT)
+    f, p = welch(rec.contact_force - rec.contact_force.mean(), fs=1.0 / TRUTH_DT,
+                 nperseg=8192)
+    out = {}
+    for lo, hi in bands:
+        m = (f >= lo) & (f < hi)
+        out[f"{lo}-{hi} Hz"] = float(np.sqrt(np.trapezoid(p[m], f[m])))
+    return out
 
 
 def _head_offset(est, acc) -> float:
@@ -62,21 +96,33 @@ def rows(rates=(1000.0, 2000.0, 5000.0), draws=3):
     rec = run(Catenary.preset("en50318-2002"), Pantograph.preset("en50318-2mass"), 300.0,
               dt=TRUTH_DT)
     seeds = np.random.SeedSequence(NOISE_SEED).spawn(draws)
+
+    def measured(sensor):
+        return [measure(rec, model, sensor, s, start=window_start_s(rec) - LEAD_S)
+                for s in seeds]
+
     for rate in rates:
         sensor = replace(Accelerometer(), rate_hz=float(rate))
-        data = [measure(rec, model, sensor, s, start=window_start_s(rec) - LEAD_S)
-                for s in seeds]
+        data = measured(sensor)
         base = cls().fit(model, sensor.dt, sensor=sensor)
         fixed = {"length_scale": base.length_scale_, "force_std": base.force_std_}
-        variants = [("default", base), ("offsets off", cls(bias_corner=None, **fixed))]
-        variants += [(f"dummy {f:g} N", cls(dummy_force=f, **fixed)) for f in DUMMIES
-                     if f != 200.0]
-        for label, est in variants:
+        variants = [("default", base, sensor, data),
+                    ("offsets off", cls(bias_corner=None, **fixed), sensor, data)]
+        variants += [(f"dummy {f:g} N", cls(dummy_force=f, **fixed), sensor, data)
+                     for f in DUMMIES]
+        variants.append(("tuning=record", cls(tuning="record", tuning_segment_s=None),
+                         sensor, data))
+        if rate * 0.25 != AA_FIXED_HZ:
+            aa = replace(sensor, aa_cutoff_hz=AA_FIXED_HZ)
+            variants.append((f"aa {AA_FIXED_HZ:g} Hz", cls(), aa, measured(aa)))
+        for label, est, sens, recs in variants:
             if est is not base:
-                est.fit(model, sensor.dt, sensor=sensor)
+                est.fit(model, sens.dt, sensor=sens)
             scores = [dynamic_nrmse(d.force, est.estimate(d.acc, d.static_force).force, d.dt,
-                                    window=d.in_window) for d in data]
-            head = _head_offset(est, data[0].acc) if est.bias_corner is not None else np.nan
+                                    window=d.in_window) for d in recs]
+            # the fitted design's offset states (record tuning designs per record)
+            keep = est.bias_corner is not None and est.tuning != "record"
+            head = _head_offset(est, recs[0].acc) if keep else np.nan
             yield {"rate_hz": float(rate), "variant": label,
                    "nrmse_dyn": float(np.median(scores)), "head_offset": head,
                    "length_scale": fixed["length_scale"], "force_std": fixed["force_std"]}
@@ -88,8 +134,8 @@ def run():
     for r in rows(draws=2):
         out.append({"benchmark": f"rate gplfm {r['rate_hz']:g} Hz {r['variant']}",
                     "metric": "dynamic NRMSE", "value": r["nrmse_dyn"], "unit": "",
-                    "note": f"head offset estimate {r['head_offset']:+.4f} m/s2 (true 0); "
-                            f"300 km/h, 2 draws"})
+                    "note": (f"head offset estimate {r['head_offset']:+.4f} m/s2 (true 0); "
+                             if np.isfinite(r["head_offset"]) else "") + "300 km/h, 2 draws"})
     return out
 
 
@@ -102,6 +148,8 @@ def main(argv=None) -> int:
     import pandas as pd
 
     rates = [float(r) for r in args.rates.split(",")]
+    print("truth force RMS per band (N):",
+          ", ".join(f"{k} {v:.1f}" for k, v in force_bands().items()))
     df = pd.DataFrame(list(rows(rates, args.draws)))
     wide = df.pivot_table(index="variant", columns="rate_hz", values="nrmse_dyn", sort=False)
     with pd.option_context("display.width", 200):

@@ -169,12 +169,14 @@ Known failure modes
   the likelihood, cannot see; a prior with less power below the band would.
 - Model errors, head mass above all, bias the force above the head-suspension
   resonance one for one.
-- Sample rates above 1 kHz with the offset states (the default): the
-  smoothed head-channel offset takes part of the head's real mean
-  acceleration over a short record (the force-parabola direction), the more
-  the higher the rate, and the error grows with it; without the states, or
-  with a stronger ``dummy_force``, it does not (``benchmarks/bench_rate.py``;
-  docs/estimation.md, section 6).
+- Sample rates above 1 kHz with the offset states (the default), on a
+  force with much power above the training band (300 km/h): the 2 and
+  5 kHz sensors show the accelerations of the force above 20 Hz, which the
+  prior fitted on the 0.3-20 Hz training force all but forbids, and the
+  smoother bends its slow estimate, which the offset states leave free
+  (the smoothed head offset grows with the rate). ``tuning="record"`` (a
+  prior fitted to the record) or ``bias_corner=None`` avoid it
+  (``benchmarks/bench_rate.py``; docs/estimation.md, section 6).
 """
 
 from __future__ import annotations
