@@ -127,7 +127,9 @@ Assumptions and known failure modes
   owns the noise part of the error only (above): no band is returned.
 - A constant accelerometer bias becomes a constant force offset through the
   leak unless the offsets are removed (``bias_corner``, default on; as in
-  :mod:`pantobench.estimators.uio`; ``benchmarks/bench_bias.py``).
+  :mod:`pantobench.estimators.uio`; ``benchmarks/bench_bias.py``); the
+  removal's own error strays the mean a few N further from F0, as in
+  ``uio`` (``benchmarks/bench_settle.py``).
 - The anti-alias filter is approximated by a lead, not modelled (above);
   its residual is 3.5 % of the force at 20 Hz (tested).
 

@@ -140,6 +140,12 @@ Assumptions and known failure modes
 - ``corner = 0`` disables the regularisation (marginal observer, for analysis
   and tests only: on noisy data the estimate drifts).
 - The low band (below a few times the corner) is lost by construction.
+- With the offset estimate (the default), the motion's slow acceleration it
+  takes for an offset reaches the force through the leak (as an offset
+  does, about ``1/f_c²``): the estimate's mean strays further from F0 (a few
+  N more on the EN 50318 replay), so on some records the convergence
+  criterion, which counts a persistent mean error, is not met
+  (``benchmarks/bench_settle.py``, with and without it).
 
 References
 ----------
