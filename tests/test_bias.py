@@ -255,6 +255,21 @@ def test_offset_estimates_on_a_sine_motion_match_their_analytic_error():
     assert abs(err_line.mean()) < 1e-3 and abs(err_mean.mean()) < 1e-3
 
 
+@pytest.mark.parametrize("name, params", [
+    ("akf", {"bias_corner": 0.03}), ("uio", {}), ("jis", {})])
+def test_causal_estimators_do_not_see_a_constant_offset(name, params):
+    # the offsets' causal estimate leaves the samples before the filter and
+    # reproduces a constant exactly (uio and jis by default, akf when asked): a
+    # constant offset moves the estimate by rounding only, from the first sample
+    # (force std 25 N)
+    model = Pantograph.preset("seed")
+    tr = synthetic_training(model, 1e-3, seed=5, duration=3.0, sensor=Accelerometer())
+    est = estimators.get(name)(**params).fit(model, 1e-3, sensor=Accelerometer())
+    moved = (est.estimate(tr.acc + np.array([0.5, -0.5]), 120.0).force
+             - est.estimate(tr.acc, 120.0).force)
+    assert np.abs(moved).max() < 1e-6 * np.std(tr.force)
+
+
 def test_undo_ac_coupling_inverts_the_sensor_up_to_a_constant():
     # the coupling discretised (FOH) at the sampling rate, inverted exactly: what is
     # left is the coupling's unknown state at the switch-on, a constant for order 1
