@@ -16,9 +16,7 @@ share):
   marginal Jordan block;
 * :func:`raised_damping` -- default observable poles;
 * :func:`startup_correction` -- the least-squares estimate of the unknown
-  switch-on state along (v1, v2) for a record that starts mid-run;
-* :func:`offset_fit_corner` -- whether and at which corner the accelerometer
-  offsets are removed from the samples (:mod:`estimators._offsets`).
+  switch-on state along (v1, v2) for a record that starts mid-run.
 """
 
 from __future__ import annotations
@@ -35,36 +33,6 @@ CHAIN_RTOL = 1e-8
 ISOLATION_RATIO = 0.1
 #: Damping ratio of a second-order Butterworth pair, 1/√2.
 BUTTERWORTH_DAMPING = 2 ** -0.5
-#: Default forgetting corner of the causal estimators' offset estimate (Hz,
-#: :mod:`estimators._offsets`; memory 1/(2π·0.03) = 5.3 s): the same bandwidth
-#: as the Kalman family's offset states (:data:`estimators._kalman_model.BIAS_CORNER`).
-BIAS_CORNER = 0.03
-def offset_fit_corner(bias_corner: float | None, sensor) -> float | None:
-    """Forgetting corner (Hz) of a causal estimator's offset estimate, or None for none.
-
-    ``bias_corner`` when given. Without it, :data:`BIAS_CORNER` for an
-    AC-coupled sensor (``sensor.ac_order > 0``): the estimators undo its
-    coupling on the samples (:func:`estimators._sensor.undo_ac_coupling`),
-    whose unknown initial state leaves a constant on each channel, which is
-    removed like an offset (:func:`estimators._offsets.remove_offsets`).
-    ``None`` otherwise (no offsets estimated).
-
-    Parameters
-    ----------
-    bias_corner : float or None
-        The estimator's ``bias_corner`` parameter (Hz).
-    sensor : plant.sensors.Accelerometer or None
-        The sensor the estimator was told.
-
-    Returns
-    -------
-    float or None
-    """
-    if bias_corner is not None:
-        return float(bias_corner)
-    if sensor is not None and sensor.ac_order:
-        return BIAS_CORNER
-    return None
 
 
 def decoupled_system(a, b, c, d):
@@ -193,7 +161,6 @@ def raised_damping(poles, min_damping: float) -> np.ndarray:
         z = min_damping
         out.append(complex(-z * w, np.sign(p.imag) * w * np.sqrt(1 - z * z)))
     return np.array(out)
-
 
 
 #: Length (s) over which :func:`startup_responses` normalises each response to

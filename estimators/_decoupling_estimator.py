@@ -16,14 +16,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from pantobench.estimators._decoupling import (
-    offset_fit_corner,
-    startup_correction,
-    startup_responses,
-)
+from pantobench.estimators._decoupling import startup_correction, startup_responses
 from pantobench.estimators._lag import compensate
-from pantobench.estimators._offsets import remove_offsets
-from pantobench.estimators._sensor import check_undoable, undo_ac_coupling
+from pantobench.estimators._offsets import causal_input
+from pantobench.estimators._sensor import check_undoable
 from pantobench.estimators.base import ForceEstimator, TrainingData
 from pantobench.plant import Pantograph
 from pantobench.plant import validate as check
@@ -52,11 +48,9 @@ class DecouplingEstimator(ForceEstimator):
         The offsets' causal estimate is the line fit
         (:func:`estimators._offsets.offset_estimate`), at ``bias_corner`` (or
         the default corner for the constant an undone AC coupling leaves;
-        none without either, :func:`estimators._decoupling.offset_fit_corner`).
+        none without either, :func:`estimators._offsets.offset_corner`).
         """
-        acc = undo_ac_coupling(acc, self.sensor_, self.dt_)
-        acc = remove_offsets(acc, self.dt_, offset_fit_corner(self.bias_corner, self.sensor_),
-                             self._offset_form)
+        acc = causal_input(acc, self.sensor_, self.dt_, self.bias_corner, self._offset_form)
         return compensate(acc, self.lead_alpha_)
 
     def _corrected(self, p: np.ndarray, start) -> np.ndarray:

@@ -42,8 +42,71 @@ from __future__ import annotations
 
 import numpy as np
 
+from pantobench.estimators._kalman_model import BIAS_CORNER
+from pantobench.estimators._sensor import undo_ac_coupling
+
 #: The two causal offset estimates (module docstring).
 FORMS = ("mean", "line")
+
+__all__ = ["BIAS_CORNER", "FORMS", "causal_input", "offset_corner", "offset_estimate",
+           "remove_offsets"]
+
+
+def offset_corner(bias_corner: float | None, sensor) -> float | None:
+    """Forgetting corner (Hz) of a causal estimator's offset estimate, or None for none.
+
+    ``bias_corner`` when given. Without it, :data:`BIAS_CORNER` (the Kalman
+    family's offset-state bandwidth, memory 1/(2π·0.03) = 5.3 s) for an
+    AC-coupled sensor (``sensor.ac_order > 0``): the estimators undo its
+    coupling on the samples (:func:`estimators._sensor.undo_ac_coupling`),
+    whose unknown initial state leaves a constant on each channel, which is
+    removed like an offset. ``None`` otherwise (no offsets estimated).
+
+    Parameters
+    ----------
+    bias_corner : float or None
+        The estimator's ``bias_corner`` parameter (Hz).
+    sensor : plant.sensors.Accelerometer or None
+        The sensor the estimator was told.
+
+    Returns
+    -------
+    float or None
+    """
+    if bias_corner is not None:
+        return float(bias_corner)
+    if sensor is not None and sensor.ac_order:
+        return BIAS_CORNER
+    return None
+
+
+def causal_input(acc, sensor, dt: float, bias_corner: float | None, form: str) -> np.ndarray:
+    """The samples a causal estimator runs on: AC coupling undone, offsets removed.
+
+    Parameters
+    ----------
+    acc : array_like, shape (n, channels)
+        Logged accelerations (m/s²).
+    sensor : plant.sensors.Accelerometer or None
+        The sensor the estimator was told.
+    dt : float
+        Sample time (s).
+    bias_corner : float or None
+        The estimator's ``bias_corner`` (:func:`offset_corner`).
+    form : {"mean", "line"}
+        The offset estimate (:func:`offset_estimate`).
+
+    Returns
+    -------
+    ndarray, shape (n, channels)
+    """
+    return remove_offsets(undo_ac_coupling(acc, sensor, dt), dt,
+                          offset_corner(bias_corner, sensor), form)
+
+
+def _check_form(form: str) -> None:
+    if form not in FORMS:
+        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
 
 
 def _weighted_sums(x: np.ndarray, lam: float, delayed: float = 0.0) -> np.ndarray:
@@ -84,8 +147,7 @@ def offset_estimate(acc, dt: float, corner_hz: float, form: str) -> np.ndarray:
     acc = np.asarray(acc, dtype=float)
     if acc.ndim != 2:
         raise ValueError(f"acc must be (samples, channels), got shape {acc.shape}")
-    if form not in FORMS:
-        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
+    _check_form(form)
     lam = float(np.exp(-2.0 * np.pi * float(corner_hz) * float(dt)))
     s0 = _weighted_sums(np.ones((acc.shape[0], 1)), lam)
     if form == "mean":
@@ -128,8 +190,7 @@ def remove_offsets(acc, dt: float, corner_hz: float | None, form: str) -> np.nda
     ndarray, shape (n, channels)
     """
     acc = np.array(acc, dtype=float)
-    if form not in FORMS:
-        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
+    _check_form(form)
     if corner_hz is None:
         return acc
     return acc - offset_estimate(acc, dt, corner_hz, form)

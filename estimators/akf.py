@@ -79,8 +79,8 @@ remembers long (its dummy measurement pulls a spurious displacement back
 slowly): nothing at 300 km/h on the EN 50318 replay, about 1.2-1.3x at
 100-200 km/h, about 4x on a broadband force from 0.3 Hz and 20x on a
 switch-on 1 s before the window (the conformance suite's records), which is
-why it stays off by default; the line form that ``uio`` and ``jis`` use costs this filter more
-(``benchmarks/bench_bias.py`` prints both per speed). ``Estimate.variance``
+why it stays off by default; the line form that ``uio`` and ``jis`` use
+costs this filter more (``benchmarks/bench_bias.py`` prints both per speed). ``Estimate.variance``
 is that of the filter on the corrected samples (the offset estimate's error
 is not in it).
 
@@ -93,8 +93,8 @@ the coupling. So the filter undoes the coupling on the samples instead
 coupling at ``dt``), is designed on the DC-coupled front end
 (:func:`estimators._sensor.without_ac_coupling`), and removes the constant
 that the inverse's unknown initial state leaves as it removes an offset, at
-``bias_corner`` or :data:`estimators._decoupling.BIAS_CORNER`
-(:func:`estimators._decoupling.offset_fit_corner`). Its cost is that of the
+``bias_corner`` or :data:`estimators._offsets.BIAS_CORNER`
+(:func:`estimators._offsets.offset_corner`). Its cost is that of the
 offset estimate (``benchmarks/bench_bias.py``).
 
 Defaults
@@ -196,14 +196,12 @@ import numpy as np
 
 from pantobench.estimators import _kalman, _tuning
 from pantobench.estimators._constraints import POSITIVE, Interval, Options
-from pantobench.estimators._decoupling import offset_fit_corner
 from pantobench.estimators._kalman_estimator import METHODS, KalmanEstimator
 from pantobench.estimators._kalman_model import AugmentedModel, augmented_model, channel_variance
-from pantobench.estimators._offsets import remove_offsets
+from pantobench.estimators._offsets import causal_input
 from pantobench.estimators._sensor import (
     DEFAULT_NOISE_RMS,
     check_undoable,
-    undo_ac_coupling,
     without_ac_coupling,
 )
 from pantobench.estimators.base import TrainingData
@@ -499,6 +497,4 @@ class AugmentedKalmanFilter(KalmanEstimator):
         # offsets' running mean before it sees them (module docstring, "Offsets")
         if self._smoother:
             return acc
-        return remove_offsets(undo_ac_coupling(acc, self.sensor_, self.dt_), self.dt_,
-                              offset_fit_corner(self.bias_corner, self.sensor_),
-                              self._offset_form)
+        return causal_input(acc, self.sensor_, self.dt_, self.bias_corner, self._offset_form)

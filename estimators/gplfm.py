@@ -188,9 +188,9 @@ import numpy as np
 
 from pantobench.estimators import _kalman, _tuning
 from pantobench.estimators._constraints import POSITIVE, SEED, Interval, Options
-from pantobench.estimators._decoupling import offset_fit_corner
 from pantobench.estimators._kalman_estimator import METHODS, KalmanEstimator
 from pantobench.estimators._kalman_model import BIAS_CORNER, AugmentedModel, augmented_model
+from pantobench.estimators._offsets import offset_corner
 from pantobench.estimators._sensor import (
     check_undoable,
     undo_ac_coupling,
@@ -435,7 +435,7 @@ class GaussianProcessLatentForce(KalmanEstimator):
         # an AC coupling is undone on the samples (module docstring, "Offsets"): the model
         # is the DC-coupled front end, its offset states take the constant the undo leaves
         coupled = sensor is not None and bool(sensor.ac_order)
-        corner = offset_fit_corner(self.bias_corner, sensor) if coupled else self.bias_corner
+        corner = offset_corner(self.bias_corner, sensor) if coupled else self.bias_corner
         aug = latent_force_model(model, dt, nu=self.nu, length_scale=length_scale,
                                  force_std=force_std, acc_noise_std=noise,
                                  sensor=without_ac_coupling(sensor), prior=True,

@@ -150,7 +150,6 @@ from scipy.linalg import expm
 
 from pantobench.estimators._constraints import NON_NEGATIVE, POSITIVE
 from pantobench.estimators._decoupling import (
-    BIAS_CORNER,
     BUTTERWORTH_DAMPING,
     decoupled_system,
     kalman_split,
@@ -161,6 +160,7 @@ from pantobench.estimators._decoupling_estimator import DecouplingEstimator
 from pantobench.estimators._kalman_riccati import dare
 from pantobench.estimators._lag import lead_alpha
 from pantobench.estimators._lti import LinearFilter, zoh
+from pantobench.estimators._offsets import BIAS_CORNER
 from pantobench.estimators._sensor import noise_variance
 from pantobench.estimators.base import Estimate
 
@@ -282,7 +282,7 @@ class JointInputStateEstimator(DecouplingEstimator):
         Unknown accelerometer offsets, removed from the samples as in
         ``uio`` (causal line-fit estimate with forgetting at this corner,
         Hz); ``None``: no offset estimate. Default
-        :data:`estimators._decoupling.BIAS_CORNER`.
+        :data:`estimators._offsets.BIAS_CORNER`.
 
     Attributes
     ----------

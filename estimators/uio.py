@@ -80,7 +80,7 @@ Offsets
 -------
 Unknown accelerometer offsets (a MEMS sensor's zero-g offset, never told)
 leave the samples before the observer (``bias_corner``, on by default at
-:data:`estimators._decoupling.BIAS_CORNER`): each channel's offset is the
+:data:`estimators._offsets.BIAS_CORNER`): each channel's offset is the
 slope of the weighted least-squares line through its running integral over
 the last ``1 / (2π bias_corner)`` seconds (:func:`estimators._offsets.remove_offsets`,
 form ``"line"``: the motion is bounded, so the integrated acceleration is a
@@ -109,8 +109,8 @@ filter in the model the feedthrough D vanishes and with it the decoupling
 An AC-coupled sensor's high-pass is undone on the samples first
 (:func:`estimators._sensor.undo_ac_coupling`, the exact inverse at ``dt``);
 the constant its unknown initial state leaves is removed like an offset,
-at ``bias_corner`` or the default :data:`estimators._decoupling.BIAS_CORNER`
-(:func:`estimators._decoupling.offset_fit_corner`).
+at ``bias_corner`` or the default :data:`estimators._offsets.BIAS_CORNER`
+(:func:`estimators._offsets.offset_corner`).
 
 Gain of the observable part
 ---------------------------
@@ -162,7 +162,6 @@ import numpy as np
 
 from pantobench.estimators._constraints import NON_NEGATIVE, POSITIVE, Interval
 from pantobench.estimators._decoupling import (
-    BIAS_CORNER,
     BUTTERWORTH_DAMPING,
     decoupled_system,
     kalman_split,
@@ -179,6 +178,7 @@ from pantobench.estimators._lti import (
     place_observer,
     pole_mismatch,
 )
+from pantobench.estimators._offsets import BIAS_CORNER
 from pantobench.estimators.base import Estimate
 from pantobench.plant import validate as check
 
@@ -210,7 +210,7 @@ class UnknownInputObserver(DecouplingEstimator):
         docstring): the forgetting corner (Hz) of each channel's causal
         offset estimate, removed from the samples before the observer, so
         that a bias walk slower than it is followed. ``None``: no offset
-        estimate. Default :data:`estimators._decoupling.BIAS_CORNER`.
+        estimate. Default :data:`estimators._offsets.BIAS_CORNER`.
 
     Attributes
     ----------

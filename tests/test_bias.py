@@ -296,7 +296,7 @@ def test_told_an_ac_coupled_sensor_the_causal_estimators_undo_it_and_remove_its_
     # the estimate removes as exactly as it removes an offset)
     from dataclasses import replace
 
-    from pantobench.estimators._decoupling import BIAS_CORNER
+    from pantobench.estimators._offsets import BIAS_CORNER
     from pantobench.estimators._sensor import ac_coupling_ss
 
     model = Pantograph.preset("seed")
