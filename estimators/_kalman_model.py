@@ -76,12 +76,15 @@ from pantobench.plant.sensors import Accelerometer
 #: measurement-noise std at the filter output (see the module docstring).
 FLOOR_FRACTION = 1e-2
 #: Std of each channel's offset in the wide prior of the first sample (m/s²):
-#: ten times a common MEMS zero-g offset (10 mg). A larger offset (a gravity
-#: left in a channel) is still found from the first samples, which weigh
-#: 1 / noise_rms² each; a wider prior changed no score measured (10 m/s²
-#: gave the same as 1 m/s² on the EN 50318 replay) but costs round-off in the
-#: SI-unit reference loops.
-BIAS_PRIOR_STD = 1.0
+#: about 1 g, so that a gravity left in a channel is inside the prior, as is
+#: any MEMS zero-g offset (tens of mg). A prior that is not wide against the
+#: offset pulls the estimate toward zero, and the smoothers pay for it: with
+#: 1 m/s², a 0.5 m/s² offset cost ``gplfm`` 1.22x and ``akf-rts`` 0.95x of
+#: their offset-free score at 300 km/h (sensors-study scenario, 3 draws); at
+#: 10 m/s² both are unchanged by a 0.1 or 0.5 m/s² offset to four digits
+#: (``benchmarks/bench_bias.py``). The offsets are observable, so the data,
+#: not the prior, set them; a wider prior only costs round-off.
+BIAS_PRIOR_STD = 10.0
 #: Default bandwidth of the offset states (Hz); see the module docstring.
 BIAS_CORNER = 0.03
 
