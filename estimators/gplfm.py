@@ -74,7 +74,12 @@ says what is identifiable); the hyperparameters are fitted by the
 likelihood of the same model. With the dummy row the offsets' price on clean
 records is small against what an unmodelled offset of a few tenths of a m/s²
 costs without the states (``benchmarks/bench_bias.py`` measures both, and a
-bias walk beyond the 0.03 Hz bandwidth).
+bias walk beyond the 0.03 Hz bandwidth). Their wide prior is
+:data:`estimators._kalman_model.BIAS_PRIOR_STD` (10 m/s², about 1 g): a
+narrower one pulled the estimate of a 0.5 m/s² offset toward zero (1.22x
+the offset-free score at 300 km/h with 1 m/s²; unchanged at 10 m/s²). A
+walking offset (0.01 m/s²/√s) is not followed: 1.7x at 300 km/h in the
+sensors study, 0.004 to 0.007, whatever the states' corner.
 
 An AC-coupled (IEPE) sensor is undone on the samples, as in ``akf``, ``uio``
 and ``jis`` (:func:`estimators._sensor.undo_ac_coupling`, the coupling's
