@@ -63,7 +63,8 @@ VARIANTS = {"luenberger-pso settle_s=1": ("luenberger-pso", {"settle_s": 1.0}),
             # the offset estimate on the samples (default on) against none: what it
             # costs the mean and the settling on an offset-free record
             "uio bias_corner=None": ("uio", {"bias_corner": None}),
-            "jis bias_corner=None": ("jis", {"bias_corner": None})}
+            "jis bias_corner=None": ("jis", {"bias_corner": None}),
+            "akf bias_corner=None": ("akf", {"bias_corner": None})}
 
 
 def records(draws=DRAWS):

@@ -48,7 +48,7 @@ over the :data:`FILL_EFFECT_S` seconds after the run is reported.
 
 Chunking. Estimators keep no state between ``estimate`` calls and converge
 from an unknown start, so a long record is cut into chunks of ``chunk_s``
-seconds (default 120 s), each run with ``overlap_s`` seconds (default 30 s)
+seconds (default 120 s), each run with ``overlap_s`` seconds (default 60 s)
 of the preceding record as a warm-up that is discarded. Offline estimators
 (the smoothers ``akf-rts``, ``gplfm``) also need the future: their chunks get
 ``offline_overlap_s`` seconds (default 60 s) on both sides, since the backward
@@ -56,13 +56,16 @@ pass starts from an unknown end in the same way. Memory is bounded by one
 call: an estimator's ``estimate`` holds about 0.04-2.2 kB per sample (states,
 gains, covariances; the most, ``akf``, ~2.2 kB; the smoothers ~1.4 kB, far
 more than the ``n × states × 8`` bytes of their smoothed states alone), so an
-online call of 150 s (120 s chunk + 30 s warm-up) needs at most ~0.33 GB and
+online call of 180 s (120 s chunk + 60 s warm-up) needs at most ~0.40 GB and
 an offline one of 240 s ~0.34 GB, instead of ~8 GB and ~5 GB for a whole
 hour. The outputs themselves (8 bytes per sample per force or variance
 column) are kept whole.
-Accuracy of the joins: the built-in online estimators' slowest modes are the
-0.05 Hz drift corners, which forget a wrong start as ``exp(-2π 0.05 t)``; with
-30 s of warm-up the chunked force equals the one-shot force to ~0.02 N. The
+Accuracy of the joins: the online estimators forget a wrong start through
+their slowest modes, the 0.05 Hz drift corners and the 5.3 s memory of the
+offset estimate (``estimators._offsets``), which ``akf``'s loose dummy
+stretches: on a 200 s record in 30 s chunks its chunked force differs from
+the one-shot force by up to ~5 N after 30 s of warm-up, ~0.6 N after 45 s
+and ~0.03 N after 60 s (``uio``: 0.16, 0.02, 0.003 N), hence the 60 s. The
 smoothers forget more slowly (``gplfm``'s nearly unobservable slow wander:
 ~1 N after 30 s, ~0.08 N after 60 s), hence their longer overlap.
 ``tests/test_estimate_chunks.py`` checks 0.25 N (1 % of a typical σ) for every
@@ -88,7 +91,7 @@ from pantobench.reporting.estimate_page import filtered_forces, render_report
 DEFAULT_OUT = "reports/estimate"
 #: Chunk length and warm-up overlap of :func:`estimate_chunked` (s).
 DEFAULT_CHUNK_S = 120.0
-DEFAULT_OVERLAP_S = 30.0
+DEFAULT_OVERLAP_S = 60.0
 #: Warm-up and look-ahead of offline estimators' chunks (s), see the module docstring.
 DEFAULT_OFFLINE_OVERLAP_S = 60.0
 #: EN 50367 mean-force target for AC lines, Fm = a v² + b (v in km/h, N).

@@ -59,28 +59,40 @@ default). A record shorter than 1 s is refused.
 
 Offsets
 -------
-``bias_corner`` (Hz) estimates one unknown offset per channel, off by
-default. Not with offset states, as the smoother ``akf-rts`` does: a causal
-filter switched on in motion must learn the offsets from the first seconds,
-and there an offset on the head channel is confounded with a force parabola
-(:mod:`pantobench.estimators._kalman_model`); while that direction is still
-uncertain the filter's posterior force variance stays high and so does its
-force gain, which lets the accelerometer noise through at the scored
-frequencies (not a slow trend) for the seconds the offsets take to settle;
-the offsets' bandwidth does not change this, their prior does. Instead the
-offsets leave the samples before the filter: the weighted running mean of
-each channel over the last ``1 / (2π bias_corner)`` seconds is subtracted
+``bias_corner`` (Hz, default :data:`estimators._offsets.BIAS_CORNER`, 0.03)
+estimates one unknown offset per channel. Not with offset states, as the
+smoother ``akf-rts`` does: a causal filter switched on in motion must learn
+the offsets from the first seconds, and there an offset on the head channel
+is confounded with a force parabola (:mod:`pantobench.estimators._kalman_model`);
+while that direction is still uncertain the filter's posterior force
+variance stays high and so does its force gain, which lets the accelerometer
+noise through at the scored frequencies (not a slow trend) for the seconds
+the offsets take to settle; the offsets' bandwidth does not change this,
+their prior does. Instead the offsets leave the samples before the filter:
+the weighted running mean of each channel over the last
+``1 / (2π bias_corner)`` seconds is subtracted
 (:func:`estimators._offsets.remove_offsets`, form ``"mean"``; the motion is
-bounded, so the true accelerations have no lasting mean). The estimate
-then does not depend on a constant offset at all, and follows a walk slower
-than the corner. The price is the motion's own slow acceleration, which the
-running mean takes for an offset in the first seconds and which this filter
-remembers long (its dummy measurement pulls a spurious displacement back
-slowly): nothing at 300 km/h on the EN 50318 replay, about 1.2-1.3x at
-100-200 km/h, about 4x on a broadband force from 0.3 Hz and 20x on a
-switch-on 1 s before the window (the conformance suite's records), which is
-why it stays off by default; the line form that ``uio`` and ``jis`` use
-costs this filter more (``benchmarks/bench_bias.py`` prints both per speed). ``Estimate.variance``
+bounded, so the true accelerations have no lasting mean). The estimate then
+does not depend on a constant offset at all, and follows a walk slower than
+the corner.
+
+Why on by default: this filter is the most offset-sensitive of the family.
+A head-channel offset enters the force through the direct feedthrough (m_N
+times the offset) and as a trend the loose dummy pulls back only slowly, so
+without the estimate a 0.1 m/s² offset (10 mg, inside a common MEMS zero-g
+offset) makes the estimate worse than ``P̂ = F0`` on the EN 50318 replay at
+50 and 100 km/h (dynamic NRMSE about 13 and 2.4, against 0.28 and 0.17
+offset-free; 1.7x at 300 km/h). The price is the motion's own slow
+acceleration, which the running mean takes for an offset in the first
+seconds and which this filter remembers long (its dummy pulls a spurious
+displacement back slowly): on an offset-free sensor with the logger switched
+on 2 s before the window, about 1.15-1.6x at 50-150 km/h, 1.25x at 200 km/h
+and within 1.04x at 250-300 km/h (the robustness study's scenario, 20 draws); about 4x on
+the conformance suite's broadband force from 0.3 Hz and 20x on a switch-on
+1 s before its window (its bounds table keeps both). On a de-biased record
+(offsets removed at standstill) set ``bias_corner=None``. The line form that
+``uio`` and ``jis`` use costs this filter more on the replay
+(``benchmarks/bench_bias.py`` prints both per speed). ``Estimate.variance``
 is that of the filter on the corrected samples (the offset estimate's error
 is not in it).
 
@@ -162,13 +174,16 @@ Known failure modes
 - A random walk is a poor model of a band-limited force: too small a
   ``force_rw_std`` lags the force, too large a one passes accelerometer noise
   times the head mass.
-- Accelerometer bias (with the default ``bias_corner=None``): a constant
+- Accelerometer bias with ``bias_corner=None``: a constant
   offset on the head channel enters the force estimate through the direct
   feedthrough (m_N times the bias) and as a growing trend until the dummy
   pulls it back (see Offsets).
-- With ``bias_corner`` (or told an AC-coupled sensor), on a short record
-  whose force has power below about 1 Hz: the running mean takes the
-  motion's slow acceleration for an offset in the first seconds.
+- With ``bias_corner`` (the default, and always when told an AC-coupled
+  sensor), on a short record whose force has power below about 1 Hz: the
+  running mean takes the motion's slow acceleration for an offset in the
+  first seconds (see Offsets for what it costs).
+- A bias walk at low speed: at 50 km/h a 0.01 m/s²/√s walk costs about 4x
+  (0.32 to 1.34 on the replay); at 100-300 km/h it costs within 1.1x.
 
 References
 ----------
@@ -198,7 +213,7 @@ from pantobench.estimators import _kalman, _tuning
 from pantobench.estimators._constraints import POSITIVE, Interval, Options
 from pantobench.estimators._kalman_estimator import METHODS, KalmanEstimator
 from pantobench.estimators._kalman_model import AugmentedModel, augmented_model, channel_variance
-from pantobench.estimators._offsets import causal_input
+from pantobench.estimators._offsets import BIAS_CORNER, causal_input
 from pantobench.estimators._sensor import (
     DEFAULT_NOISE_RMS,
     check_undoable,
@@ -368,9 +383,9 @@ class AugmentedKalmanFilter(KalmanEstimator):
     bias_corner : float or None
         Unknown channel offsets (see "Offsets" above): the forgetting corner
         (Hz) of their causal running-mean estimate, so that a walk slower
-        than it is followed; ``None`` (default): offsets not estimated.
-        :data:`estimators._kalman_model.BIAS_CORNER` is the bandwidth the
-        offline estimators' offset states use.
+        than it is followed (default :data:`estimators._offsets.BIAS_CORNER`,
+        0.03 Hz, the bandwidth the offline estimators' offset states use);
+        ``None``: offsets not estimated (a de-biased record).
 
     Attributes
     ----------
@@ -419,7 +434,7 @@ class AugmentedKalmanFilter(KalmanEstimator):
     def __init__(self, force_rw_std: float = 50.0, acc_noise_std: float | None = None,
                  dummy_std: float | None = None, method: str = "fast", tuning="training",
                  tuning_segment_s: float | None = RECORD_SEGMENT_S,
-                 bias_corner: float | None = None):
+                 bias_corner: float | None = BIAS_CORNER):
         self.force_rw_std = force_rw_std
         self.acc_noise_std = acc_noise_std
         self.dummy_std = dummy_std

@@ -59,11 +59,16 @@ THRESHOLDS: dict[str, dict[str, float]] = {
         "lead:seed": 0.249, "lead:benchmark-3mass": 0.127,  # lead: 0.1918, 0.0980
         "ood:seed+10%": 0.250, "ood:benchmark-3mass": 0.352, "ood:benchmark-3mass+10%": 0.346,
         "bias:seed": 0.234, "bias:benchmark-3mass": 0.767},
-    # measured 0.0425, 0.0698, 0.0888, 0.1229, 0.1093, 0.1358; bias: 2.5126, 0.0599
-    "akf": {"seed": 0.055, "benchmark-3mass": 0.090, "ood:seed": 0.115, "ood:seed+10%": 0.159,
-        "lead:seed": 0.089, "lead:benchmark-3mass": 0.132,  # lead: 0.0687, 0.1020
-        "ood:benchmark-3mass": 0.142, "ood:benchmark-3mass+10%": 0.176,
-        "bias:seed": 3.266, "bias:benchmark-3mass": 0.077},
+    # re-measured with the offsets removed from the samples (bias_corner default):
+    # 0.1789, 0.1354, 0.2194, 0.2206, 0.1320, 0.1527; bias: 0.0926, 0.0624
+    # (without: 0.0425, 0.0698, 0.0888, 0.1229, 0.1093, 0.1358; bias: 2.5126, 0.0599;
+    # lead: 0.0687, 0.1020). The lead bound is above 1: switched on 1 s before the
+    # window, the running mean takes the broadband force's slow motion for an offset
+    # and the filter's dummy keeps the error long (estimators.akf, "Offsets").
+    "akf": {"seed": 0.232, "benchmark-3mass": 0.176, "ood:seed": 0.285, "ood:seed+10%": 0.286,
+        "lead:seed": 1.947, "lead:benchmark-3mass": 0.456,  # lead: 1.4980, 0.3510
+        "ood:benchmark-3mass": 0.171, "ood:benchmark-3mass+10%": 0.198,
+        "bias:seed": 0.120, "bias:benchmark-3mass": 0.081},
     # re-measured with the offset states (bias_corner default):
     # 0.0723, 0.0528, 0.0178, 0.0930, 0.0306, 0.0961; bias: 0.0421, 0.0575
     "akf-rts": {"seed": 0.093, "benchmark-3mass": 0.068, "ood:seed": 0.023,

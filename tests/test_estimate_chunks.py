@@ -1,11 +1,11 @@
 """Chunked estimation (pantobench.estimate.estimate_chunked) equals the one-shot estimate.
 
 Every registered estimator runs on a record once whole and once in chunks
-with the default overlaps: online estimators on 100 s in 25 s chunks after a
-30 s warm-up; offline ones (smoothers) on 200 s in 40 s chunks with 60 s
+with the default overlaps: online estimators on 100 s in 30 s chunks after a
+60 s warm-up; offline ones (smoothers) on 200 s in 40 s chunks with 60 s
 before and after. The stated tolerance: the two forces differ by at most
 ``FORCE_TOL_N`` = 0.25 N anywhere, 1 % of the record's σ of about 25 N (the
-built-in estimators measure ~0.02 N online, up to ~0.08 N offline). Without
+built-in estimators measure ~0.03 N online, up to ~0.08 N offline). Without
 overlap the difference is far larger, so the tolerance cannot hide a join.
 """
 
