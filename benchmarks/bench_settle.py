@@ -23,9 +23,10 @@ random numbers) of
 
 Beside the defaults, :data:`VARIANTS` (``luenberger-pso`` with every pole
 left of ``-4 / settle_s``) show what meeting the settling target by pole
-placement alone costs, and ``uio``/``jis`` without their offset estimate
-(``bias_corner=None``) what that estimate costs the mean on an offset-free
-record.
+placement alone costs, and ``akf``/``uio``/``jis`` with their offset
+estimate forced on (``bias_corner=0.03``, as on a sensor that states a
+zero-g offset; the default sensor states none) what that estimate costs the
+mean and the settling on an offset-free record.
 
 Targets (issue 17): ``convergence_s <= 1`` for every model-based estimator
 (all but ``inertial``) on EN 50318 at 100-300 km/h, and
@@ -60,11 +61,12 @@ NOT_MODEL_BASED = ("inertial",)
 #: Labelled variants scored beside the defaults (not held to the targets): the
 #: settling constraint of ``luenberger-pso`` and what it costs.
 VARIANTS = {"luenberger-pso settle_s=1": ("luenberger-pso", {"settle_s": 1.0}),
-            # the offset estimate on the samples (default on) against none: what it
-            # costs the mean and the settling on an offset-free record
-            "uio bias_corner=None": ("uio", {"bias_corner": None}),
-            "jis bias_corner=None": ("jis", {"bias_corner": None}),
-            "akf bias_corner=None": ("akf", {"bias_corner": None})}
+            # the offset estimate on the samples (on when the data sheet states a
+            # zero-g offset; the default sensor states none): what it costs the
+            # mean and the settling on an offset-free record
+            "uio bias_corner=0.03": ("uio", {"bias_corner": 0.03}),
+            "jis bias_corner=0.03": ("jis", {"bias_corner": 0.03}),
+            "akf bias_corner=0.03": ("akf", {"bias_corner": 0.03})}
 
 
 def records(draws=DRAWS):

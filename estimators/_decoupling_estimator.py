@@ -18,7 +18,7 @@ import numpy as np
 
 from pantobench.estimators._decoupling import startup_correction, startup_responses
 from pantobench.estimators._lag import compensate
-from pantobench.estimators._offsets import causal_input
+from pantobench.estimators._offsets import causal_input, declared_corner
 from pantobench.estimators._sensor import check_undoable
 from pantobench.estimators.base import ForceEstimator, TrainingData
 from pantobench.plant import Pantograph
@@ -38,8 +38,9 @@ class DecouplingEstimator(ForceEstimator):
              sensor: Accelerometer | None) -> None:
         check.below_nyquist("corner", float(self.corner), dt)
         check_undoable(sensor)
-        if self.bias_corner is not None:
-            check.below_nyquist("bias_corner", float(self.bias_corner), dt)
+        corner = declared_corner(self.bias_corner, sensor)
+        if corner is not None:
+            check.below_nyquist("bias_corner", corner, dt)
         self._design_on(model, dt, sensor)
 
     def _input(self, acc: np.ndarray) -> np.ndarray:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from pantobench.estimators import _tuning
+from pantobench.estimators._offsets import declared_corner
 from pantobench.estimators.base import (
     Estimate,
     ForceEstimator,
@@ -86,15 +87,16 @@ class KalmanEstimator(ForceEstimator):
         return acc
 
     # -------------------------------------------------------------- shared
-    def _checked_tuning(self, dt: float):
+    def _checked_tuning(self, dt: float, sensor=None):
         """``tuning`` validated (a dict's values as floats); the dt-dependent checks.
 
         Signs, types and choices are the declared ``_parameter_constraints``,
         checked by ``fit`` before ``_fit``; only what depends on ``dt`` is
         checked here.
         """
-        if self.bias_corner is not None:
-            check.below_nyquist("bias_corner", float(self.bias_corner), dt)
+        corner = declared_corner(self.bias_corner, sensor)
+        if corner is not None:
+            check.below_nyquist("bias_corner", corner, dt)
         return _tuning.check_tuning(self.tuning, self.HYPERPARAMETERS)
 
     def tune(self, acc) -> dict:

@@ -47,24 +47,30 @@ from pantobench.estimators._sensor import undo_ac_coupling
 
 #: The two causal offset estimates (module docstring).
 FORMS = ("mean", "line")
+#: ``bias_corner="auto"``: offsets estimated when the told sensor's data sheet
+#: states a zero-g offset (:func:`declared_corner`).
+AUTO = "auto"
 
-__all__ = ["BIAS_CORNER", "FORMS", "causal_input", "offset_corner", "offset_estimate",
-           "remove_offsets"]
+__all__ = ["AUTO", "BIAS_CORNER", "FORMS", "causal_input", "declared_corner",
+           "offset_corner", "offset_estimate", "remove_offsets"]
 
 
-def offset_corner(bias_corner: float | None, sensor) -> float | None:
-    """Forgetting corner (Hz) of a causal estimator's offset estimate, or None for none.
+def declared_corner(bias_corner, sensor) -> float | None:
+    """``bias_corner`` with ``"auto"`` resolved against the told sensor.
 
-    ``bias_corner`` when given. Without it, :data:`BIAS_CORNER` (the Kalman
-    family's offset-state bandwidth, memory 1/(2π·0.03) = 5.3 s) for an
-    AC-coupled sensor (``sensor.ac_order > 0``): the estimators undo its
-    coupling on the samples (:func:`estimators._sensor.undo_ac_coupling`),
-    whose unknown initial state leaves a constant on each channel, which is
-    removed like an offset. ``None`` otherwise (no offsets estimated).
+    ``"auto"`` is :data:`BIAS_CORNER` when the sensor's data sheet states a
+    zero-g offset (``sensor.zero_g_offset > 0``: the record may carry one)
+    and None otherwise (no sensor told, or one without offsets: a record
+    de-biased at standstill). Why the data sheet decides: an offset estimate
+    costs the causal estimators on an offset-free record (the motion's slow
+    acceleration taken for an offset in the first seconds; the module
+    docstring), and an unremoved offset costs them far more on a MEMS
+    record; what a user knows is which of the two records they have. A
+    number or None is returned as it is.
 
     Parameters
     ----------
-    bias_corner : float or None
+    bias_corner : float, None or "auto"
         The estimator's ``bias_corner`` parameter (Hz).
     sensor : plant.sensors.Accelerometer or None
         The sensor the estimator was told.
@@ -73,8 +79,39 @@ def offset_corner(bias_corner: float | None, sensor) -> float | None:
     -------
     float or None
     """
-    if bias_corner is not None:
-        return float(bias_corner)
+    if isinstance(bias_corner, str):
+        if bias_corner != AUTO:
+            raise ValueError(f"bias_corner must be a positive number, None or {AUTO!r}, "
+                             f"got {bias_corner!r}")
+        return BIAS_CORNER if sensor is not None and sensor.zero_g_offset > 0 else None
+    return None if bias_corner is None else float(bias_corner)
+
+
+def offset_corner(bias_corner, sensor) -> float | None:
+    """Forgetting corner (Hz) of a causal estimator's offset estimate, or None for none.
+
+    ``bias_corner`` when it resolves to a number (:func:`declared_corner`).
+    Otherwise :data:`BIAS_CORNER` (the Kalman family's offset-state
+    bandwidth, memory 1/(2π·0.03) = 5.3 s) for an AC-coupled sensor
+    (``sensor.ac_order > 0``): the estimators undo its coupling on the
+    samples (:func:`estimators._sensor.undo_ac_coupling`), whose unknown
+    initial state leaves a constant on each channel, which is removed like
+    an offset. ``None`` otherwise (no offsets estimated).
+
+    Parameters
+    ----------
+    bias_corner : float, None or "auto"
+        The estimator's ``bias_corner`` parameter (Hz).
+    sensor : plant.sensors.Accelerometer or None
+        The sensor the estimator was told.
+
+    Returns
+    -------
+    float or None
+    """
+    corner = declared_corner(bias_corner, sensor)
+    if corner is not None:
+        return corner
     if sensor is not None and sensor.ac_order:
         return BIAS_CORNER
     return None

@@ -59,8 +59,11 @@ default). A record shorter than 1 s is refused.
 
 Offsets
 -------
-``bias_corner`` (Hz, default :data:`estimators._offsets.BIAS_CORNER`, 0.03)
-estimates one unknown offset per channel. Not with offset states, as the
+``bias_corner`` (Hz) estimates one unknown offset per channel; the default
+``"auto"`` does so at :data:`estimators._offsets.BIAS_CORNER` (0.03 Hz) when
+the told sensor's data sheet states a zero-g offset (``zero_g_offset > 0``)
+and not otherwise (:func:`estimators._offsets.declared_corner`). Not with
+offset states, as the
 smoother ``akf-rts`` does: a causal filter switched on in motion must learn
 the offsets from the first seconds, and there an offset on the head channel
 is confounded with a force parabola (:mod:`pantobench.estimators._kalman_model`);
@@ -76,7 +79,7 @@ bounded, so the true accelerations have no lasting mean). The estimate then
 does not depend on a constant offset at all, and follows a walk slower than
 the corner.
 
-Why on by default: this filter is the most offset-sensitive of the family.
+Why the data sheet decides: this filter is the most offset-sensitive of the family.
 A head-channel offset enters the force through the direct feedthrough (m_N
 times the offset) and as a trend the loose dummy pulls back only slowly, so
 without the estimate a 0.1 m/s² offset (10 mg, inside a common MEMS zero-g
@@ -89,8 +92,9 @@ displacement back slowly): on an offset-free sensor with the logger switched
 on 2 s before the window, about 1.15-1.6x at 50-150 km/h, 1.25x at 200 km/h
 and within 1.04x at 250-300 km/h (the robustness study's scenario, 20 draws); about 4x on
 the conformance suite's broadband force from 0.3 Hz and 20x on a switch-on
-1 s before its window (its bounds table keeps both). On a de-biased record
-(offsets removed at standstill) set ``bias_corner=None``. The line form that
+1 s before its window; and its mean strays from F0 by up to ~30 N on the
+replay (``benchmarks/bench_settle.py``): a cost only worth paying on a
+record that may carry an offset, which is what the data sheet says. The line form that
 ``uio`` and ``jis`` use costs this filter more on the replay
 (``benchmarks/bench_bias.py`` prints both per speed). ``Estimate.variance``
 is that of the filter on the corrected samples (the offset estimate's error
@@ -174,12 +178,13 @@ Known failure modes
 - A random walk is a poor model of a band-limited force: too small a
   ``force_rw_std`` lags the force, too large a one passes accelerometer noise
   times the head mass.
-- Accelerometer bias with ``bias_corner=None``: a constant
+- Accelerometer bias on a sensor that states no zero-g offset (or with
+  ``bias_corner=None``): a constant
   offset on the head channel enters the force estimate through the direct
   feedthrough (m_N times the bias) and as a growing trend until the dummy
   pulls it back (see Offsets).
-- With ``bias_corner`` (the default, and always when told an AC-coupled
-  sensor), on a short record whose force has power below about 1 Hz: the
+- With the offsets estimated (a sensor stating a zero-g offset, and always
+  when told an AC-coupled sensor), on a short record whose force has power below about 1 Hz: the
   running mean takes the motion's slow acceleration for an offset in the
   first seconds (see Offsets for what it costs).
 - A bias walk at low speed: at 50 km/h a 0.01 m/s²/√s walk costs about 4x
@@ -213,7 +218,7 @@ from pantobench.estimators import _kalman, _tuning
 from pantobench.estimators._constraints import POSITIVE, Interval, Options
 from pantobench.estimators._kalman_estimator import METHODS, KalmanEstimator
 from pantobench.estimators._kalman_model import AugmentedModel, augmented_model, channel_variance
-from pantobench.estimators._offsets import BIAS_CORNER, causal_input
+from pantobench.estimators._offsets import AUTO, causal_input, declared_corner
 from pantobench.estimators._sensor import (
     DEFAULT_NOISE_RMS,
     check_undoable,
@@ -383,9 +388,10 @@ class AugmentedKalmanFilter(KalmanEstimator):
     bias_corner : float or None
         Unknown channel offsets (see "Offsets" above): the forgetting corner
         (Hz) of their causal running-mean estimate, so that a walk slower
-        than it is followed (default :data:`estimators._offsets.BIAS_CORNER`,
-        0.03 Hz, the bandwidth the offline estimators' offset states use);
-        ``None``: offsets not estimated (a de-biased record).
+        than it is followed; ``None``: offsets not estimated. ``"auto"``
+        (default): :data:`estimators._offsets.BIAS_CORNER` (0.03 Hz, the
+        bandwidth the offline estimators' offset states use) when the told
+        sensor states a zero-g offset, else none.
 
     Attributes
     ----------
@@ -428,13 +434,13 @@ class AugmentedKalmanFilter(KalmanEstimator):
         "dummy_std": [None, POSITIVE], "method": [Options(METHODS)],
         "tuning": [Options(_tuning.MODES), dict],
         "tuning_segment_s": [None, Interval(Real, _tuning.MIN_TUNING_S, None, closed="left")],
-        "bias_corner": [None, POSITIVE],
+        "bias_corner": [None, POSITIVE, Options((AUTO,))],
     }
 
     def __init__(self, force_rw_std: float = 50.0, acc_noise_std: float | None = None,
                  dummy_std: float | None = None, method: str = "fast", tuning="training",
                  tuning_segment_s: float | None = RECORD_SEGMENT_S,
-                 bias_corner: float | None = BIAS_CORNER):
+                 bias_corner: float | str | None = AUTO):
         self.force_rw_std = force_rw_std
         self.acc_noise_std = acc_noise_std
         self.dummy_std = dummy_std
@@ -447,7 +453,7 @@ class AugmentedKalmanFilter(KalmanEstimator):
              sensor: Accelerometer | None) -> None:
         if not self._smoother:  # the smoother carries the coupling's states: any order
             check_undoable(sensor)
-        tuning = self._checked_tuning(dt)
+        tuning = self._checked_tuning(dt, sensor)
         dummy = None if self.dummy_std is None else float(self.dummy_std)
         hyper = {"force_rw_std": float(self.force_rw_std), "dummy_std": dummy}
         if isinstance(tuning, dict):
@@ -480,7 +486,8 @@ class AugmentedKalmanFilter(KalmanEstimator):
         aug = random_walk_model(model, dt, force_rw_std=force_rw_std, acc_noise_std=r,
                                 dummy_std=dummy_std, prior=True,
                                 sensor=sensor if smoother else without_ac_coupling(sensor),
-                                bias_corner=self.bias_corner if smoother else None)
+                                bias_corner=declared_corner(self.bias_corner, sensor)
+                                if smoother else None)
         return aug, _kalman.SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r,
                                                      prior=aug.prior, smoother=self._smoother)
 
@@ -499,7 +506,8 @@ class AugmentedKalmanFilter(KalmanEstimator):
         r = None if self.acc_noise_std is None else float(self.acc_noise_std)
         aug = likelihood_model(self.model_, self.dt_,
                                force_rw_std=hyper["force_rw_std"] * self._noise_scale(self.sensor_),
-                               acc_noise_std=r, sensor=self.sensor_, bias_corner=self.bias_corner)
+                               acc_noise_std=r, sensor=self.sensor_,
+                               bias_corner=declared_corner(self.bias_corner, self.sensor_))
         return _kalman.SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r, prior=aug.prior,
                                                 smoother=False)
 

@@ -8,8 +8,9 @@ sensor=None)`` does the design work and sets attributes ending in ``_``;
 The sensor is part of the model. ``sensor`` is a
 :class:`plant.sensors.Accelerometer` describing the measurement chain as its
 data sheet states it: sample rate, anti-alias filter (order, cut-off) and
-noise level. Its ``bias`` and ``bias_walk`` are *not* known to a real user and
-estimators must not use them. An estimator that can use the description says
+noise level, and its zero-g offset bound ``zero_g_offset`` (whether the
+record may carry offsets at all). Its ``bias`` and ``bias_walk`` are *not*
+known to a real user and estimators must not use them. An estimator that can use the description says
 so with the tag ``uses_sensor`` and documents what it does with it (e.g. the
 anti-alias filter's states in its model); without a sensor, estimators assume
 an ideal sampler with their own noise level.

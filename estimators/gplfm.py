@@ -451,7 +451,7 @@ class GaussianProcessLatentForce(KalmanEstimator):
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
         check_undoable(sensor)
-        tuning = self._checked_tuning(dt)
+        tuning = self._checked_tuning(dt, sensor)
         fixed_l = None if self.length_scale is None else float(self.length_scale)
         fixed_s = None if self.force_std is None else float(self.force_std)
         if isinstance(tuning, dict):

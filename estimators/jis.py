@@ -88,9 +88,9 @@ estimate of the switch-on state along (v1, v2),
 filter's own response; the trade-off of the corner is in
 :mod:`pantobench.estimators.uio`).
 
-Offsets: as :mod:`estimators.uio` (``bias_corner``, on by default: each
-channel's causal line-fit offset estimate leaves the samples before the
-filter, :func:`estimators._offsets.remove_offsets`; the same cost: a few
+Offsets: as :mod:`estimators.uio` (``bias_corner``, by default on when the
+told sensor states a zero-g offset: each channel's causal line-fit offset
+estimate leaves the samples before the filter, :func:`estimators._offsets.remove_offsets`; the same cost: a few
 percent at high speed, about 1.4-2x on a short record with much force
 below 1 Hz).
 
@@ -126,7 +126,7 @@ Assumptions and known failure modes
 - ``force_variance_`` assumes the model and the noise levels are right and
   owns the noise part of the error only (above): no band is returned.
 - A constant accelerometer bias becomes a constant force offset through the
-  leak unless the offsets are removed (``bias_corner``, default on; as in
+  leak unless the offsets are removed (``bias_corner``; as in
   :mod:`pantobench.estimators.uio`; ``benchmarks/bench_bias.py``); the
   removal's own error strays the mean a few N further from F0, as in
   ``uio`` (``benchmarks/bench_settle.py``).
@@ -148,7 +148,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from pantobench.estimators._constraints import NON_NEGATIVE, POSITIVE
+from pantobench.estimators._constraints import NON_NEGATIVE, POSITIVE, Options
 from pantobench.estimators._decoupling import (
     BUTTERWORTH_DAMPING,
     decoupled_system,
@@ -160,7 +160,7 @@ from pantobench.estimators._decoupling_estimator import DecouplingEstimator
 from pantobench.estimators._kalman_riccati import dare
 from pantobench.estimators._lag import lead_alpha
 from pantobench.estimators._lti import LinearFilter, zoh
-from pantobench.estimators._offsets import BIAS_CORNER
+from pantobench.estimators._offsets import AUTO
 from pantobench.estimators._sensor import noise_variance
 from pantobench.estimators.base import Estimate
 
@@ -281,8 +281,9 @@ class JointInputStateEstimator(DecouplingEstimator):
     bias_corner : float or None
         Unknown accelerometer offsets, removed from the samples as in
         ``uio`` (causal line-fit estimate with forgetting at this corner,
-        Hz); ``None``: no offset estimate. Default
-        :data:`estimators._offsets.BIAS_CORNER`.
+        Hz); ``None``: no offset estimate. ``"auto"`` (default):
+        :data:`estimators._offsets.BIAS_CORNER` if the told sensor states a
+        zero-g offset, else none (:func:`estimators._offsets.declared_corner`).
 
     Attributes
     ----------
@@ -319,11 +320,11 @@ class JointInputStateEstimator(DecouplingEstimator):
     _parameter_constraints = {
         "corner": [POSITIVE], "leak_damping": [POSITIVE], "acc_noise_std": [None, POSITIVE],
         "process_noise": [NON_NEGATIVE], "unknown_start": ["boolean"],
-        "bias_corner": [None, POSITIVE],
+        "bias_corner": [None, POSITIVE, Options((AUTO,))],
     }
 
     def __init__(self, corner=0.05, leak_damping=BUTTERWORTH_DAMPING, acc_noise_std=None,
-                 process_noise=0.0, unknown_start=True, bias_corner=BIAS_CORNER):
+                 process_noise=0.0, unknown_start=True, bias_corner=AUTO):
         self.corner = corner
         self.leak_damping = leak_damping
         self.acc_noise_std = acc_noise_std

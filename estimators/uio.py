@@ -78,9 +78,11 @@ measure the offsets and the mid-run start on the EN 50318 replay.
 
 Offsets
 -------
-Unknown accelerometer offsets (a MEMS sensor's zero-g offset, never told)
-leave the samples before the observer (``bias_corner``, on by default at
-:data:`estimators._offsets.BIAS_CORNER`): each channel's offset is the
+Unknown accelerometer offsets (a MEMS sensor's zero-g offset, whose value is
+never told) leave the samples before the observer when the told sensor's
+data sheet states a zero-g offset (``bias_corner="auto"``, the default, is
+then :data:`estimators._offsets.BIAS_CORNER`; a number forces it on, None
+off; :func:`estimators._offsets.declared_corner`): each channel's offset is the
 slope of the weighted least-squares line through its running integral over
 the last ``1 / (2π bias_corner)`` seconds (:func:`estimators._offsets.remove_offsets`,
 form ``"line"``: the motion is bounded, so the integrated acceleration is a
@@ -95,8 +97,8 @@ the force has much power below 1 Hz (about 1.4x at 100 km/h, span passing
 at 0.46 Hz; about 2x on the conformance suite's switch-on 1 s before the
 window); the mean that ``akf`` uses costs this observer more
 (``benchmarks/bench_bias.py`` prints both).
-``bias_corner=None`` turns it off: de-bias the accelerations first then (a
-DC-coupled sensor's mean at standstill).
+A sensor that states no zero-g offset (``zero_g_offset=0``, the default
+accelerometer, or a record de-biased at standstill) pays none of this.
 
 The sensor
 ----------
@@ -160,7 +162,7 @@ from numbers import Real
 
 import numpy as np
 
-from pantobench.estimators._constraints import NON_NEGATIVE, POSITIVE, Interval
+from pantobench.estimators._constraints import NON_NEGATIVE, POSITIVE, Interval, Options
 from pantobench.estimators._decoupling import (
     BUTTERWORTH_DAMPING,
     decoupled_system,
@@ -178,7 +180,7 @@ from pantobench.estimators._lti import (
     place_observer,
     pole_mismatch,
 )
-from pantobench.estimators._offsets import BIAS_CORNER
+from pantobench.estimators._offsets import AUTO
 from pantobench.estimators.base import Estimate
 from pantobench.plant import validate as check
 
@@ -210,7 +212,9 @@ class UnknownInputObserver(DecouplingEstimator):
         docstring): the forgetting corner (Hz) of each channel's causal
         offset estimate, removed from the samples before the observer, so
         that a bias walk slower than it is followed. ``None``: no offset
-        estimate. Default :data:`estimators._offsets.BIAS_CORNER`.
+        estimate. ``"auto"`` (default): :data:`estimators._offsets.BIAS_CORNER`
+        if the told sensor states a zero-g offset (``zero_g_offset > 0``),
+        else none.
 
     Attributes
     ----------
@@ -241,11 +245,11 @@ class UnknownInputObserver(DecouplingEstimator):
     _parameter_constraints = {
         "corner": [NON_NEGATIVE], "leak_damping": [POSITIVE], "poles": [None, "array-like"],
         "min_damping": [Interval(Real, 0.0, 1.0, closed="neither")],
-        "unknown_start": ["boolean"], "bias_corner": [None, POSITIVE],
+        "unknown_start": ["boolean"], "bias_corner": [None, POSITIVE, Options((AUTO,))],
     }
 
     def __init__(self, corner=0.05, leak_damping=BUTTERWORTH_DAMPING, poles=None,
-                 min_damping=0.7, unknown_start=True, bias_corner=BIAS_CORNER):
+                 min_damping=0.7, unknown_start=True, bias_corner=AUTO):
         self.corner = corner
         self.leak_damping = leak_damping
         self.poles = poles

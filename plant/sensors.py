@@ -179,6 +179,14 @@ class Accelerometer:
     ac_corner_hz : float or None
         Corner (-3 dB) of the AC coupling (Hz), required when ``ac_order >
         0`` and below the anti-alias cutoff; ``None`` otherwise.
+    zero_g_offset : float
+        The data sheet's zero-g offset (m/s², the bound it states, e.g.
+        0.5 for ±50 mg): what a user *knows* of the offset, unlike ``bias``,
+        the offset itself, which no user knows. It is told to estimators
+        and changes nothing in the record; the causal estimators remove
+        offsets from the samples only when it is positive
+        (:mod:`pantobench.estimators._offsets`). Default 0: a sensor without
+        offset, or a record whose offsets were removed at standstill.
     """
 
     rate_hz: float = 1000.0
@@ -190,6 +198,7 @@ class Accelerometer:
     quantisation: float | None = None
     ac_order: int = 0
     ac_corner_hz: float | None = None
+    zero_g_offset: float = 0.0
 
     def __post_init__(self):
         rate = float(check.positive_array("rate_hz", self.rate_hz))
@@ -216,6 +225,10 @@ class Accelerometer:
         if walk.ndim != 0:
             raise InputError(f"bias_walk must be a scalar, got {self.bias_walk!r}")
         object.__setattr__(self, "bias_walk", float(walk))
+        spec = check.non_negative_array("zero_g_offset", self.zero_g_offset)
+        if spec.ndim != 0:
+            raise InputError(f"zero_g_offset must be a scalar, got {self.zero_g_offset!r}")
+        object.__setattr__(self, "zero_g_offset", float(spec))
         if self.quantisation is not None:
             q = check.positive_array("quantisation", self.quantisation)
             if q.ndim != 0:

@@ -255,19 +255,52 @@ def test_offset_estimates_on_a_sine_motion_match_their_analytic_error():
     assert abs(err_line.mean()) < 1e-3 and abs(err_mean.mean()) < 1e-3
 
 
-@pytest.mark.parametrize("name, params", [
-    ("akf", {"bias_corner": 0.03}), ("uio", {}), ("jis", {})])
-def test_causal_estimators_do_not_see_a_constant_offset(name, params):
-    # the offsets' causal estimate leaves the samples before the filter and
-    # reproduces a constant exactly (uio and jis by default, akf when asked): a
-    # constant offset moves the estimate by rounding only, from the first sample
-    # (force std 25 N)
+MEMS = Accelerometer(zero_g_offset=0.5)  # a data sheet stating a ±50 mg zero-g offset
+
+
+@pytest.mark.parametrize("name", ["akf", "uio", "jis"])
+def test_causal_estimators_do_not_see_a_constant_offset(name):
+    # told a sensor whose data sheet states a zero-g offset, the default estimators
+    # remove the offsets' causal estimate from the samples, which reproduces a
+    # constant exactly: a constant offset moves the estimate by rounding only,
+    # from the first sample (force std 25 N)
     model = Pantograph.preset("seed")
     tr = synthetic_training(model, 1e-3, seed=5, duration=3.0, sensor=Accelerometer())
-    est = estimators.get(name)(**params).fit(model, 1e-3, sensor=Accelerometer())
+    est = estimators.get(name)().fit(model, 1e-3, sensor=MEMS)
     moved = (est.estimate(tr.acc + np.array([0.5, -0.5]), 120.0).force
              - est.estimate(tr.acc, 120.0).force)
     assert np.abs(moved).max() < 1e-6 * np.std(tr.force)
+
+
+@pytest.mark.parametrize("name", ["akf", "uio", "jis"])
+def test_auto_offsets_follow_the_data_sheet(name):
+    # bias_corner="auto" (the default) is the offset estimate at BIAS_CORNER on a
+    # sensor stating a zero-g offset and none on one that states none, bit for bit
+    from pantobench.estimators._offsets import BIAS_CORNER
+
+    model = Pantograph.preset("seed")
+    tr = synthetic_training(model, 1e-3, seed=5, duration=3.0, sensor=Accelerometer())
+    acc = tr.acc + np.array([0.1, -0.1])
+    cls = estimators.get(name)
+
+    def force(sensor, **params):
+        return cls(**params).fit(model, 1e-3, sensor=sensor).estimate(acc, 120.0).force
+
+    np.testing.assert_array_equal(force(MEMS), force(MEMS, bias_corner=BIAS_CORNER))
+    clean = force(Accelerometer())
+    np.testing.assert_array_equal(clean, force(Accelerometer(), bias_corner=None))
+    assert np.abs(clean - force(MEMS)).max() > 1.0  # the 0.1 m/s² offset, left in
+
+
+def test_declared_corner():
+    from pantobench.estimators._offsets import BIAS_CORNER, declared_corner
+
+    assert declared_corner("auto", MEMS) == BIAS_CORNER
+    assert declared_corner("auto", Accelerometer()) is None
+    assert declared_corner("auto", None) is None
+    assert declared_corner(0.1, None) == 0.1 and declared_corner(None, MEMS) is None
+    with pytest.raises(ValueError, match="auto"):
+        declared_corner("on", MEMS)
 
 
 def test_undo_ac_coupling_inverts_the_sensor_up_to_a_constant():

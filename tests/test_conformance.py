@@ -42,7 +42,8 @@ PLUGIN_DIR = Path(__file__).resolve().parent / "plugin_example"
 #: (fitted without a sensor), "ood:<preset>" the catenary-like mid-run record
 #: through the default sensor (fitted with it), "+10%" with the all-+10 %
 #: truth, "bias:<preset>" what an unknown offset (0.1 m/s² and a 0.01 m/s²/√s
-#: walk, not told) adds on the catenary-like record, "lead:<preset>" what a
+#: walk, not told; the sensor's data sheet states a zero-g offset) adds on the
+#: catenary-like record, "lead:<preset>" what a
 #: logger switched on 1 s instead of 5 s before the scored window adds (total
 #: NRMSE, offsets counted). Each bound is at most 1.3x the value measured (in
 #: the comment).
@@ -59,15 +60,14 @@ THRESHOLDS: dict[str, dict[str, float]] = {
         "lead:seed": 0.249, "lead:benchmark-3mass": 0.127,  # lead: 0.1918, 0.0980
         "ood:seed+10%": 0.250, "ood:benchmark-3mass": 0.352, "ood:benchmark-3mass+10%": 0.346,
         "bias:seed": 0.234, "bias:benchmark-3mass": 0.767},
-    # re-measured with the offsets removed from the samples (bias_corner default):
-    # 0.1789, 0.1354, 0.2194, 0.2206, 0.1320, 0.1527; bias: 0.0926, 0.0624
-    # (without: 0.0425, 0.0698, 0.0888, 0.1229, 0.1093, 0.1358; bias: 2.5126, 0.0599;
-    # lead: 0.0687, 0.1020). The lead bound is above 1: switched on 1 s before the
-    # window, the running mean takes the broadband force's slow motion for an offset
-    # and the filter's dummy keeps the error long (estimators.akf, "Offsets").
-    "akf": {"seed": 0.232, "benchmark-3mass": 0.176, "ood:seed": 0.285, "ood:seed+10%": 0.286,
-        "lead:seed": 1.947, "lead:benchmark-3mass": 0.456,  # lead: 1.4980, 0.3510
-        "ood:benchmark-3mass": 0.171, "ood:benchmark-3mass+10%": 0.198,
+    # measured 0.0425, 0.0698, 0.0888, 0.1229, 0.1093, 0.1358; lead: 0.0687, 0.1020
+    # (default sensor: no zero-g offset stated, no offset estimate); bias: 0.0926,
+    # 0.0624 with the sensor stating one (offsets removed; without: 2.5126, 0.0599).
+    # With the estimate forced on, the default-sensor records cost 0.1789, 0.1354,
+    # 0.2194, 0.2206, 0.1320, 0.1527, lead 1.4980, 0.3510 (estimators.akf, "Offsets").
+    "akf": {"seed": 0.055, "benchmark-3mass": 0.090, "ood:seed": 0.115, "ood:seed+10%": 0.159,
+        "lead:seed": 0.089, "lead:benchmark-3mass": 0.132,
+        "ood:benchmark-3mass": 0.142, "ood:benchmark-3mass+10%": 0.176,
         "bias:seed": 0.120, "bias:benchmark-3mass": 0.081},
     # re-measured with the offset states (bias_corner default):
     # 0.0723, 0.0528, 0.0178, 0.0930, 0.0306, 0.0961; bias: 0.0421, 0.0575
@@ -84,18 +84,21 @@ THRESHOLDS: dict[str, dict[str, float]] = {
         "ood:seed+10%": 0.122, "ood:benchmark-3mass": 0.043,
         "ood:benchmark-3mass+10%": 0.126, "bias:seed": 0.054,
         "bias:benchmark-3mass": 0.074},
-    # re-measured with the offsets removed from the samples (bias_corner default):
-    # 0.1144, 0.0897, 0.0845, 0.1088, 0.0637, 0.0936; bias: 0.0789, 0.0934
-    # (without: 0.0803, 0.0813, 0.0780, 0.1066, 0.0621, 0.0951; bias: 1.8014, 2.4634)
-    "uio": {"seed": 0.148, "benchmark-3mass": 0.116, "ood:seed": 0.109, "ood:seed+10%": 0.141,
-        "lead:seed": 0.177, "lead:benchmark-3mass": 0.228,  # lead: 0.1365, 0.1759
-        "ood:benchmark-3mass": 0.082, "ood:benchmark-3mass+10%": 0.121,
+    # measured 0.0803, 0.0813, 0.0780, 0.1066, 0.0621, 0.0951; lead: 0.0696, 0.0700
+    # (no zero-g offset stated: no offset estimate); bias: 0.0789, 0.0934 with the
+    # sensor stating one (without the estimate: 1.8014, 2.4634; forced on, the
+    # default-sensor records cost 0.1144, 0.0897, 0.0845, 0.1088, 0.0637, 0.0936,
+    # lead 0.1365, 0.1759)
+    "uio": {"seed": 0.104, "benchmark-3mass": 0.105, "ood:seed": 0.101, "ood:seed+10%": 0.138,
+        "lead:seed": 0.090, "lead:benchmark-3mass": 0.091,
+        "ood:benchmark-3mass": 0.080, "ood:benchmark-3mass+10%": 0.123,
         "bias:seed": 0.102, "bias:benchmark-3mass": 0.121},
-    # re-measured as uio: 0.1108, 0.0917, 0.0817, 0.1121, 0.0615, 0.0977; bias: 0.0761, 0.0803
-    # (without: 0.0804, 0.0808, 0.0765, 0.1107, 0.0636, 0.1009; bias: 1.6810, 0.0667)
-    "jis": {"seed": 0.144, "benchmark-3mass": 0.119, "ood:seed": 0.106, "ood:seed+10%": 0.145,
-        "lead:seed": 0.172, "lead:benchmark-3mass": 0.217,  # lead: 0.1328, 0.1676
-        "ood:benchmark-3mass": 0.079, "ood:benchmark-3mass+10%": 0.127,
+    # as uio: 0.0804, 0.0808, 0.0765, 0.1107, 0.0636, 0.1009; lead: 0.0693, 0.0714;
+    # bias: 0.0761, 0.0803 (without: 1.6810, 0.0667; forced on: 0.1108, 0.0917,
+    # 0.0817, 0.1121, 0.0615, 0.0977, lead 0.1328, 0.1676)
+    "jis": {"seed": 0.104, "benchmark-3mass": 0.105, "ood:seed": 0.099, "ood:seed+10%": 0.143,
+        "lead:seed": 0.090, "lead:benchmark-3mass": 0.092,
+        "ood:benchmark-3mass": 0.082, "ood:benchmark-3mass+10%": 0.131,
         "bias:seed": 0.098, "bias:benchmark-3mass": 0.104},
 }
 

@@ -107,6 +107,13 @@ def test_sensor_without_filter_and_two_noise_levels(tmp_path):
     assert zero.aa_order == 0
 
 
+def test_sensor_toml_zero_g_offset(tmp_path):
+    # the data sheet's zero-g offset bound is told (0 when the file has none)
+    text = SENSOR_TOML.replace("noise_rms = 0.05", "noise_rms = 0.05\nzero_g_offset = 0.5")
+    assert load_sensor(_write(tmp_path, "s.toml", text)).zero_g_offset == 0.5
+    assert load_sensor(_write(tmp_path, "d.toml", SENSOR_TOML)).zero_g_offset == 0.0
+
+
 @pytest.mark.parametrize("edit, expect", [
     (('type = "butterworth"', 'type = "bessel"'), "Butterworth anti-alias filter only"),
     (("cutoff_hz = 250.0", "cutoff_hz = 600.0"), "Nyquist"),
@@ -115,6 +122,8 @@ def test_sensor_without_filter_and_two_noise_levels(tmp_path):
     (("noise_rms = 0.05", "noise_rms = 0.05\nbias = 0.1"), "bias is not a data-sheet value"),
     (("noise_rms = 0.05", "noise_rms = [0.05, 0.05, 0.05]"), "one value or two"),
     (("noise_rms = 0.05", "noise_rms = -0.05"), "noise_rms must be >= 0"),
+    (("noise_rms = 0.05", "noise_rms = 0.05\nzero_g_offset = -0.1"), "zero_g_offset must be >= 0"),
+    (("noise_rms = 0.05", "noise_rms = 0.05\nzero_g_offset = [0.1, 0.2]"), "zero_g_offset must be one"),
     (("order = 4", "order = 4\ncutof = 3"), "did you mean 'cutoff_hz'"),
     (("rate_hz = 1000.0", "rate = 1000.0"), "did you mean 'rate_hz'"),
 ])

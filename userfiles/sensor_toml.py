@@ -1,7 +1,7 @@
 """Sensor data-sheet TOML files -> :class:`plant.sensors.Accelerometer`.
 
 The file gives ``rate_hz``, an ``[antialias]`` table (``type``, ``order``,
-``cutoff_hz``) and ``noise_rms``, optionally ``quantisation``, ``name`` and an
+``cutoff_hz``) and ``noise_rms``, optionally ``quantisation``, ``zero_g_offset``, ``name`` and an
 ``[ac_coupling]`` table.
 """
 
@@ -14,7 +14,7 @@ from pantobench.plant.validate import InputError
 from pantobench.userfiles._checks import _check_keys, _numbers, _read_toml
 
 _SENSOR_REQUIRED = ("rate_hz", "antialias", "noise_rms")
-_SENSOR_OPTIONAL = ("quantisation", "name", "ac_coupling")
+_SENSOR_OPTIONAL = ("quantisation", "zero_g_offset", "name", "ac_coupling")
 _ANTIALIAS_KEYS = ("type", "order", "cutoff_hz")
 _ANTIALIAS_TYPES = ("butterworth", "none")
 
@@ -62,7 +62,10 @@ def load_sensor(path) -> Accelerometer:
         (``"butterworth"``, the only filter the sensor model has, or
         ``"none"``), ``order`` (0 for none) and ``cutoff_hz``; ``noise_rms``
         (m/s², one value or one per channel, frame then head); optional
-        ``quantisation`` (m/s²) and ``name``; an optional ``[ac_coupling]``
+        ``quantisation`` (m/s²), ``zero_g_offset`` (m/s², the zero-g offset
+        bound the data sheet states, e.g. 0.5 for ±50 mg; 0, the default,
+        for a sensor without offset or a record de-biased at standstill)
+        and ``name``; an optional ``[ac_coupling]``
         table (IEPE sensors: the Butterworth high-pass of their electronics)
         with ``order`` and ``corner_hz``. Bias is not a data-sheet value and
         is not accepted.
@@ -88,12 +91,16 @@ def load_sensor(path) -> Accelerometer:
         raise InputError(f"{where}: noise_rms must be one value or two (frame, head), "
                          f"got {table['noise_rms']!r}")
     quant = table.get("quantisation")
+    spec = _numbers(table.get("zero_g_offset", 0.0), "zero_g_offset", where)
+    if len(spec) != 1:
+        raise InputError(f"{where}: zero_g_offset must be one number (m/s²), "
+                         f"got {table['zero_g_offset']!r}")
     ac = _ac_coupling(table["ac_coupling"], where) if "ac_coupling" in table else (0, None)
     try:
         return Accelerometer(
             rate_hz=rate[0], aa_order=order, aa_cutoff_hz=cutoff,
             ac_order=ac[0], ac_corner_hz=ac[1],
-            noise_rms=noise[0] if len(noise) == 1 else noise,
+            noise_rms=noise[0] if len(noise) == 1 else noise, zero_g_offset=spec[0],
             quantisation=None if quant is None else _numbers(quant, "quantisation", where)[0])
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None

@@ -16,6 +16,7 @@ import functools
 import inspect
 import re
 import sys
+from dataclasses import replace
 from collections.abc import Callable, Iterator, Mapping
 
 import numpy as np
@@ -253,6 +254,18 @@ class Harness:
         """The estimator fitted on ``model`` (with the default sensor if asked)."""
         return self._fit_on(model, sensor)[0]
 
+    def fitted_mems(self, model: Pantograph) -> ForceEstimator:
+        """The estimator fitted on ``model`` with the default sensor stating a zero-g offset."""
+        sensor = replace(self.sensor, zero_g_offset=records.ZERO_G_OFFSET)
+
+        def fit():
+            est = self.new()
+            fit_spied(est, model, self.dt, sensor=sensor)
+            return est
+
+        return self._memo.get(("fit-mems", model), fit, f"fit({model.name!r} model, dt, "
+                              f"sensor with zero_g_offset={records.ZERO_G_OFFSET:g})")
+
     def training_seeds(self, model: Pantograph, sensor: bool = False) -> list:
         """Seeds of the ``synthetic_training`` calls of the fit on ``model``."""
         return self._fit_on(model, sensor)[1]
@@ -319,8 +332,10 @@ class Harness:
     def bias_score(self, model: Pantograph) -> float:
         """What an unknown accelerometer offset adds to the error, as a dynamic NRMSE.
 
-        The estimator, fitted on ``model`` with the default sensor (never
-        told the offset), estimates the offset record
+        The estimator, fitted on ``model`` with the default sensor as a
+        MEMS data sheet states it (its zero-g offset
+        :data:`~estimators.checks.records.ZERO_G_OFFSET`; never told the
+        offset itself), estimates the offset record
         (:func:`~estimators.checks.records.offset_record`) and the same
         record without the offset; the score is the dynamic NRMSE of
         ``truth + (P̂_offset - P̂_clean)`` against the truth: 0 for an
@@ -335,7 +350,7 @@ class Harness:
 
         def score():
             force, biased, window, clean = records.offset_record(model, self.dt)
-            est = self.fitted_on(model, sensor=True)
+            est = self.fitted_mems(model)
             f0 = model.static_force
             moved = (est.estimate(biased.copy(), f0, dt=self.dt).force
                      - est.estimate(clean.copy(), f0, dt=self.dt).force)

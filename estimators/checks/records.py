@@ -61,6 +61,9 @@ OOD_PERTURBATION = 0.10
 #: zero-g offset) and its random walk (m/s²/√s).
 BIAS = (0.1, -0.1)
 BIAS_WALK = 0.01
+#: The zero-g offset the data sheet of the offset record's sensor states
+#: (m/s²; ±50 mg, a common MEMS bound): told to the estimator, the offset not.
+ZERO_G_OFFSET = 0.5
 #: Leads (s) of the short-lead record: the switch-on before the scored window,
 #: long (every estimator has settled) and short (the one-second settling the
 #: estimators are held to); length of the scored window (s).
