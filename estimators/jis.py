@@ -90,8 +90,9 @@ filter's own response; the trade-off of the corner is in
 
 Offsets: as :mod:`estimators.uio` (``bias_corner``, by default on when the
 told sensor states a zero-g offset: each channel's causal line-fit offset
-estimate leaves the samples before the filter, :func:`estimators._offsets.remove_offsets`; the same cost: a few
-percent at high speed, about 1.4-2x on a short record with much force
+estimate leaves the samples before the filter,
+:func:`estimators._offsets.remove_offsets`; the same cost: a few percent at
+high speed, about 1.4-2x on a short record with much force
 below 1 Hz).
 
 The sensor: why the anti-alias filter is *not* in the model

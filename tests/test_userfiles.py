@@ -122,8 +122,10 @@ def test_sensor_toml_zero_g_offset(tmp_path):
     (("noise_rms = 0.05", "noise_rms = 0.05\nbias = 0.1"), "bias is not a data-sheet value"),
     (("noise_rms = 0.05", "noise_rms = [0.05, 0.05, 0.05]"), "one value or two"),
     (("noise_rms = 0.05", "noise_rms = -0.05"), "noise_rms must be >= 0"),
-    (("noise_rms = 0.05", "noise_rms = 0.05\nzero_g_offset = -0.1"), "zero_g_offset must be >= 0"),
-    (("noise_rms = 0.05", "noise_rms = 0.05\nzero_g_offset = [0.1, 0.2]"), "zero_g_offset must be one"),
+    (("noise_rms = 0.05", "noise_rms = 0.05\nzero_g_offset = -0.1"),
+     "zero_g_offset must be >= 0"),
+    (("noise_rms = 0.05", "noise_rms = 0.05\nzero_g_offset = [0.1, 0.2]"),
+     "zero_g_offset must be one"),
     (("order = 4", "order = 4\ncutof = 3"), "did you mean 'cutoff_hz'"),
     (("rate_hz = 1000.0", "rate = 1000.0"), "did you mean 'rate_hz'"),
 ])

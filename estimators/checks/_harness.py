@@ -16,8 +16,8 @@ import functools
 import inspect
 import re
 import sys
-from dataclasses import replace
 from collections.abc import Callable, Iterator, Mapping
+from dataclasses import replace
 
 import numpy as np
 
