@@ -12,8 +12,8 @@ noise level, and its zero-g offset bound ``zero_g_offset`` (whether the
 record may carry offsets at all). Its ``bias`` and ``bias_walk`` are *not*
 known to a real user and estimators must not use them. An estimator that can
 use the description says so with the tag ``uses_sensor`` and documents what
-it does with it (e.g. the anti-alias filter's states in its model); without a sensor, estimators assume
-an ideal sampler with their own noise level.
+it does with it (e.g. the anti-alias filter's states in its model); without
+a sensor, estimators assume an ideal sampler with their own noise level.
 
 Capabilities are class-level ``tags`` (see :data:`TAG_DEFAULTS`), merged over
 the class hierarchy: a subclass states only the tags it changes.
