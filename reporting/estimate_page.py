@@ -421,7 +421,10 @@ def _inputs(job) -> dict:
                    f"{job.sensor_source}: {sensor.rate_hz:g} Hz, anti-alias "
                    + (f"Butterworth order {sensor.aa_order} at {sensor.cutoff_hz:g} Hz"
                       if sensor.aa_order else "none")
-                   + f", noise {sensor.noise_rms} m/s², quantisation {sensor.quantisation}"),
+                   + f", noise {sensor.noise_rms} m/s², quantisation {sensor.quantisation}"
+                   + (f", AC coupling order {sensor.ac_order} at {sensor.ac_corner_hz:g} Hz"
+                      if sensor.ac_order else "")
+                   + f", zero-g offset {sensor.zero_g_offset:g} m/s²"),
         "prior": f"{job.prior_force:.2f} N ({job.prior_source})",
         "window": f"{job.window_s[0]:g} to {job.window_s[1]:g} s",
         "chunks": f"{job.chunk_s:g} s; warm-up {job.overlap_s:g} s (online), "
