@@ -61,9 +61,10 @@ an offline one of 240 s ~0.34 GB, instead of ~8 GB and ~5 GB for a whole
 hour. The outputs themselves (8 bytes per sample per force or variance
 column) are kept whole.
 Accuracy of the joins: the online estimators forget a wrong start through
-their slowest modes, the 0.05 Hz drift corners and the 5.3 s memory of the
-offset estimate (``estimators._offsets``), which ``akf``'s loose dummy
-stretches: on a 200 s record in 30 s chunks its chunked force differs from
+their slowest modes, the 0.05 Hz drift corners and, when the sensor states a
+zero-g offset, the 5.3 s memory of the offset estimate
+(``estimators._offsets``), which ``akf``'s loose dummy stretches: on a 200 s
+record in 30 s chunks its chunked force differs from
 the one-shot force by up to ~5 N after 30 s of warm-up, ~0.6 N after 45 s
 and ~0.03 N after 60 s (``uio``: 0.16, 0.02, 0.003 N), hence the 60 s. The
 smoothers forget more slowly (``gplfm``'s nearly unobservable slow wander:

@@ -60,6 +60,20 @@ def test_chunked_equals_one_shot(records, name):
         np.testing.assert_allclose(variance, whole.variance, rtol=0.01)
 
 
+def test_chunks_agree_with_the_offset_estimate(records):
+    # a sensor stating a zero-g offset: akf removes the offsets' running mean, whose
+    # memory its loose dummy stretches; the default 60 s warm-up still joins within
+    # the tolerance (30 s left ~5 N on a 200 s record)
+    est = estimators.get("akf")().fit(Pantograph.preset("seed"), DT,
+                                      sensor=Accelerometer(zero_g_offset=0.5))
+    record = records[True]
+    acc = record.acc + np.array([0.1, -0.1])
+    whole = est.estimate(acc, record.static_force).force
+    force, _ = estimate_chunked(est, acc, record.static_force, int(round(30.0 / DT)),
+                                int(round(DEFAULT_OVERLAP_S / DT)), lookahead=0)
+    assert np.abs(force - whole).max() <= FORCE_TOL_N
+
+
 def test_overlap_is_what_makes_chunks_agree(records):
     est = _fitted("akf")
     record = records[True]
