@@ -63,9 +63,8 @@ Offsets
 ``"auto"`` does so at :data:`estimators._offsets.BIAS_CORNER` (0.03 Hz) when
 the told sensor's data sheet states a zero-g offset (``zero_g_offset > 0``)
 and not otherwise (:func:`estimators._offsets.declared_corner`). Not with
-offset states, as the
-smoother ``akf-rts`` does: a causal filter switched on in motion must learn
-the offsets from the first seconds, and there an offset on the head channel
+offset states, as the smoother ``akf-rts`` does: a causal filter switched on
+in motion must learn the offsets from the first seconds, and there an offset on the head channel
 is confounded with a force parabola (:mod:`pantobench.estimators._kalman_model`);
 while that direction is still uncertain the filter's posterior force
 variance stays high and so does its force gain, which lets the accelerometer
@@ -79,8 +78,8 @@ bounded, so the true accelerations have no lasting mean). The estimate then
 does not depend on a constant offset at all, and follows a walk slower than
 the corner.
 
-Why the data sheet decides: this filter is the most offset-sensitive of the family.
-A head-channel offset enters the force through the direct feedthrough (m_N
+Why the data sheet decides: this filter is the most offset-sensitive of the
+family. A head-channel offset enters the force through the direct feedthrough (m_N
 times the offset) and as a trend the loose dummy pulls back only slowly, so
 without the estimate a 0.1 m/s² offset (10 mg, inside a common MEMS zero-g
 offset) makes the estimate worse than ``P̂ = F0`` on the EN 50318 replay at
@@ -90,12 +89,13 @@ acceleration, which the running mean takes for an offset in the first
 seconds and which this filter remembers long (its dummy pulls a spurious
 displacement back slowly): on an offset-free sensor with the logger switched
 on 2 s before the window, about 1.15-1.6x at 50-150 km/h, 1.25x at 200 km/h
-and within 1.04x at 250-300 km/h (the robustness study's scenario, 20 draws); about 4x on
-the conformance suite's broadband force from 0.3 Hz and 20x on a switch-on
-1 s before its window; and its mean strays from F0 by up to ~30 N on the
-replay (``benchmarks/bench_settle.py``): a cost only worth paying on a
-record that may carry an offset, which is what the data sheet says. The line form that
-``uio`` and ``jis`` use costs this filter more on the replay
+and within 1.04x at 250-300 km/h (the robustness study's scenario, 20
+draws); about 4x on the conformance suite's broadband force from 0.3 Hz and
+20x on a switch-on 1 s before its window; and its mean strays from F0 by up
+to ~30 N on the replay (``benchmarks/bench_settle.py``): a cost only worth
+paying on a record that may carry an offset, which is what the data sheet
+says. The line form that ``uio`` and ``jis`` use costs this filter more on
+the replay
 (``benchmarks/bench_bias.py`` prints both per speed). ``Estimate.variance``
 is that of the filter on the corrected samples (the offset estimate's error
 is not in it).
@@ -184,8 +184,8 @@ Known failure modes
   feedthrough (m_N times the bias) and as a growing trend until the dummy
   pulls it back (see Offsets).
 - With the offsets estimated (a sensor stating a zero-g offset, and always
-  when told an AC-coupled sensor), on a short record whose force has power below about 1 Hz: the
-  running mean takes the motion's slow acceleration for an offset in the
+  when told an AC-coupled sensor), on a short record whose force has power
+  below about 1 Hz: the running mean takes the motion's slow acceleration for an offset in the
   first seconds (see Offsets for what it costs).
 - A bias walk at low speed: at 50 km/h a 0.01 m/s²/√s walk costs about 4x
   (0.32 to 1.34 on the replay); at 100-300 km/h it costs within 1.1x.
@@ -385,7 +385,7 @@ class AugmentedKalmanFilter(KalmanEstimator):
         least :data:`estimators._tuning.MIN_TUNING_S`. For ``akf`` the
         estimate after the segment is causal; before its end it depends on
         the whole segment through the tuned intensity.
-    bias_corner : float or None
+    bias_corner : float, None or "auto"
         Unknown channel offsets (see "Offsets" above): the forgetting corner
         (Hz) of their causal running-mean estimate, so that a walk slower
         than it is followed; ``None``: offsets not estimated. ``"auto"``

@@ -279,7 +279,7 @@ class JointInputStateEstimator(DecouplingEstimator):
         The record may start mid-run (default True): least-squares estimate
         of the switch-on state along the marginal pair
         (:func:`estimators._decoupling.startup_correction`), as in ``uio``.
-    bias_corner : float or None
+    bias_corner : float, None or "auto"
         Unknown accelerometer offsets, removed from the samples as in
         ``uio`` (causal line-fit estimate with forgetting at this corner,
         Hz); ``None``: no offset estimate. ``"auto"`` (default):

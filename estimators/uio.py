@@ -207,7 +207,7 @@ class UnknownInputObserver(DecouplingEstimator):
         (:func:`estimators._decoupling.startup_correction`). ``False``
         starts the observer at the F0 equilibrium and leaves the switch-on
         error to the leak (4.5 s time constant at the default corner).
-    bias_corner : float or None
+    bias_corner : float, None or "auto"
         Unknown accelerometer offsets (see "Offsets" in the module
         docstring): the forgetting corner (Hz) of each channel's causal
         offset estimate, removed from the samples before the observer, so
