@@ -18,7 +18,7 @@ import numpy as np
 
 from pantobench.estimators._decoupling import startup_correction, startup_responses
 from pantobench.estimators._lag import compensate
-from pantobench.estimators._offsets import causal_input, declared_corner
+from pantobench.estimators._offsets import causal_input, check_corner
 from pantobench.estimators._sensor import check_undoable
 from pantobench.estimators.base import ForceEstimator, TrainingData
 from pantobench.plant import Pantograph
@@ -38,9 +38,7 @@ class DecouplingEstimator(ForceEstimator):
              sensor: Accelerometer | None) -> None:
         check.below_nyquist("corner", float(self.corner), dt)
         check_undoable(sensor)
-        corner = declared_corner(self.bias_corner, sensor)
-        if corner is not None:
-            check.below_nyquist("bias_corner", corner, dt)
+        check_corner(self.bias_corner, sensor, dt)
         self._design_on(model, dt, sensor)
 
     def _input(self, acc: np.ndarray) -> np.ndarray:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from pantobench.estimators import _tuning
-from pantobench.estimators._offsets import declared_corner
+from pantobench.estimators._offsets import check_corner
 from pantobench.estimators.base import (
     Estimate,
     ForceEstimator,
@@ -94,9 +94,7 @@ class KalmanEstimator(ForceEstimator):
         checked by ``fit`` before ``_fit``; only what depends on ``dt`` is
         checked here.
         """
-        corner = declared_corner(self.bias_corner, sensor)
-        if corner is not None:
-            check.below_nyquist("bias_corner", corner, dt)
+        check_corner(self.bias_corner, sensor, dt)
         return _tuning.check_tuning(self.tuning, self.HYPERPARAMETERS)
 
     def tune(self, acc) -> dict:

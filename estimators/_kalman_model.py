@@ -82,7 +82,7 @@ FLOOR_FRACTION = 1e-2
 #: 1 m/s², a 0.5 m/s² offset cost ``gplfm`` 1.22x and ``akf-rts`` 0.95x of
 #: their offset-free score at 300 km/h (sensors-study scenario, 3 draws); at
 #: 10 m/s² both are unchanged by a 0.1 or 0.5 m/s² offset to four digits
-#: (``benchmarks/bench_bias.py``). The offsets are observable, so the data,
+#: (``make study-sensors``). The offsets are observable, so the data,
 #: not the prior, set them; a wider prior only costs round-off.
 BIAS_PRIOR_STD = 10.0
 #: Default bandwidth of the offset states (Hz); see the module docstring.

@@ -44,6 +44,7 @@ import numpy as np
 
 from pantobench.estimators._kalman_model import BIAS_CORNER
 from pantobench.estimators._sensor import undo_ac_coupling
+from pantobench.plant import validate as check
 
 #: The two causal offset estimates (module docstring).
 FORMS = ("mean", "line")
@@ -51,7 +52,7 @@ FORMS = ("mean", "line")
 #: states a zero-g offset (:func:`declared_corner`).
 AUTO = "auto"
 
-__all__ = ["AUTO", "BIAS_CORNER", "FORMS", "causal_input", "declared_corner",
+__all__ = ["AUTO", "BIAS_CORNER", "FORMS", "causal_input", "check_corner", "declared_corner",
            "offset_corner", "offset_estimate", "remove_offsets"]
 
 
@@ -85,6 +86,23 @@ def declared_corner(bias_corner, sensor) -> float | None:
                              f"got {bias_corner!r}")
         return BIAS_CORNER if sensor is not None and sensor.zero_g_offset > 0 else None
     return None if bias_corner is None else float(bias_corner)
+
+
+def check_corner(bias_corner, sensor, dt: float) -> None:
+    """At fit: the corner ``bias_corner`` resolves to (:func:`declared_corner`) is below Nyquist.
+
+    Parameters
+    ----------
+    bias_corner : float, None or "auto"
+        The estimator's ``bias_corner`` parameter (Hz).
+    sensor : plant.sensors.Accelerometer or None
+        The sensor the estimator was told.
+    dt : float
+        Sample time (s).
+    """
+    corner = declared_corner(bias_corner, sensor)
+    if corner is not None:
+        check.below_nyquist("bias_corner", corner, dt)
 
 
 def offset_corner(bias_corner, sensor) -> float | None:
