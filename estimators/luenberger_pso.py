@@ -83,16 +83,26 @@ an unmodelled disturbance whose low-frequency error the slowest poles set;
 default keeps the unconstrained search.
 
 Unknown offsets: an accelerometer offset (never told) enters as a step at
-the switch-on and decays with the same slow poles, so this observer is not
-offset-robust; de-bias the record first. Three remedies were measured and
-left out because they cost more than they save: offset states placed by the
-PSO (tuned on training records with offsets) end up as slow as the chain's
-poles; a causal least-squares offset estimate on the force absorbs the
-force's slow part; and the samples' causal offset estimate that ``uio``,
-``jis`` (line) and ``akf`` (mean) use (:mod:`estimators._offsets`) makes the
-estimate offset-free but, fed through this observer's slow poles, costs
-more on the offset-free record at high speed than a 0.1 m/s² offset does
-(``benchmarks/bench_bias.py`` shows the offset's cost per speed).
+the switch-on and decays with the same slow poles. Told a sensor whose data
+sheet states a zero-g offset (``bias_corner="auto"``, the default, with
+``sensor.zero_g_offset > 0``), the observer runs on the samples less their
+causal offset estimate, the weighted line of :mod:`estimators._offsets`
+at ``bias_corner`` (0.03 Hz), as ``uio`` and ``jis`` do; the PSO tunes on
+the training record through the same front end, so the poles it picks are
+those that suit the corrected samples. The estimate reproduces a constant
+exactly, so a constant offset then moves the force by rounding only. Its
+price is on an offset-free record: the motion's slow acceleration taken for
+an offset in the first seconds. It is paid only on a data sheet that states
+an offset; told one that states none (a record de-biased at standstill), the
+samples pass unchanged, bit for bit, and an offset in the record is not
+removed. ``benchmarks/bench_bias.py`` measures both variants per speed on
+the EN 50318 replay: at 100 km/h the estimate costs the offset-free record
+and saves the 0.5 m/s² one, at 200-300 km/h it costs nothing or gains. The
+``"line"`` form (:data:`OFFSET_FORM`) costs less than the ``"mean"`` form
+at every speed measured. Two other remedies were measured and left out:
+offset states placed by the PSO (tuned on training records with offsets)
+end up as slow as the chain's poles, and a causal least-squares offset
+estimate on the force absorbs the force's slow part.
 
 The sensor
 ----------
@@ -113,9 +123,12 @@ The inverse's unknown initial state leaves a constant per channel, which
 enters like a small offset (its switch-on transient decays with the
 observer's poles; its constant force error is the mean the dynamic scores
 remove), and it turns the white noise into a slow random walk of intensity
-``ω_c² noise_rms² dt`` per s. No constant is removed: the offset estimates
-cost more here than they save (see "Unknown offsets" above). A
-DC-coupled sensor's samples pass unchanged, bit for bit.
+``ω_c² noise_rms² dt`` per s. That constant is not removed (an IEPE data
+sheet states no zero-g offset, so ``"auto"`` removes none; a number as
+``bias_corner`` does): its transient decays with the observer's poles and
+the constant force error it leaves is the mean the dynamic scores remove.
+A DC-coupled sensor that states no zero-g offset passes its samples
+unchanged, bit for bit.
 
 Placement and verification
 --------------------------
@@ -186,7 +199,7 @@ from numbers import Integral, Real
 import numpy as np
 
 from pantobench.estimators import _pso
-from pantobench.estimators._constraints import NON_NEGATIVE, SEED, Interval
+from pantobench.estimators._constraints import NON_NEGATIVE, POSITIVE, SEED, Interval, Options
 from pantobench.estimators._lag import compensate, lead_alpha
 from pantobench.estimators._lti import (
     MAX_COND,
@@ -196,6 +209,7 @@ from pantobench.estimators._lti import (
     force_readout,
     place_observer,
 )
+from pantobench.estimators._offsets import AUTO, check_corner, declared_corner, remove_offsets
 from pantobench.estimators._sensor import check_undoable, undo_ac_coupling
 from pantobench.estimators.base import Estimate, ForceEstimator, TrainingData
 from pantobench.estimators.training import synthetic_training
@@ -209,6 +223,10 @@ THETA_CLIP = 30.0
 #: criterion of classical control design (t_s = 4 / (ζ ω_n), e.g. Franklin, Powell &
 #: Emami-Naeini, Feedback Control of Dynamic Systems, § 3.4).
 SETTLING_DECAYS = 4.0
+#: Form of the offsets' causal estimate (:mod:`estimators._offsets`): the line,
+#: as ``uio`` and ``jis``; the mean cost 1.3-2.6x more on an offset-free record
+#: at 100-300 km/h (module docstring, "Unknown offsets").
+OFFSET_FORM = "line"
 
 
 # ------------------------------------------------------------------- poles
@@ -260,13 +278,14 @@ def _check_random_state(value) -> None:
         check.integer("random_state", value, 0)
 
 
-def observer_input(acc, sensor: Accelerometer | None, dt: float) -> np.ndarray:
-    """The accelerations the observer runs on: AC coupling undone, lag compensated.
+def observer_input(acc, sensor: Accelerometer | None, dt: float,
+                   bias_corner=None, form: str = OFFSET_FORM) -> np.ndarray:
+    """The accelerations the observer runs on: AC coupling undone, offsets removed, lag compensated.
 
     The same front end as ``uio`` and ``jis``
     (:meth:`estimators._decoupling_estimator.DecouplingEstimator._input`), in
     ``fit``'s objective and in ``estimate`` alike (module docstring, "The
-    sensor").
+    sensor" and "Unknown offsets").
 
     Parameters
     ----------
@@ -276,12 +295,21 @@ def observer_input(acc, sensor: Accelerometer | None, dt: float) -> np.ndarray:
         The sensor the record was measured with.
     dt : float
         Sample time (s).
+    bias_corner : float, None or "auto"
+        The estimator's ``bias_corner``: the offsets' causal estimate
+        (:func:`estimators._offsets.remove_offsets`, ``"line"`` form) at the
+        corner it resolves to (:func:`estimators._offsets.declared_corner`);
+        None (default): no offsets removed.
+    form : {"line", "mean"}
+        Form of the offset estimate (:data:`OFFSET_FORM`).
 
     Returns
     -------
     ndarray, shape (n, 2)
     """
-    return compensate(undo_ac_coupling(acc, sensor, dt), lead_alpha(sensor, dt))
+    acc = remove_offsets(undo_ac_coupling(acc, sensor, dt), dt,
+                         declared_corner(bias_corner, sensor), form)
+    return compensate(acc, lead_alpha(sensor, dt))
 
 
 def derived_seed(random_state, tag: int) -> int:
@@ -299,12 +327,13 @@ class TrainingCost:
         The record the cost is measured on.
     """
 
-    def __init__(self, model: Pantograph, dt: float, training: TrainingData, k0: int):
+    def __init__(self, model: Pantograph, dt: float, training: TrainingData, k0: int,
+                 bias_corner=None, form: str = OFFSET_FORM):
         self.model, self.dt, self.training, self._k0 = model, dt, training, k0
         self._a, _, self._c, _ = model.matrices()
         self._h, self._j = force_readout(model)
-        # the estimator sees lag-compensated accelerations: so does its objective
-        self._acc = observer_input(training.acc, training.sensor, dt)
+        # the estimator sees the front end's accelerations: so does its objective
+        self._acc = observer_input(training.acc, training.sensor, dt, bias_corner, form)
         truth = np.asarray(training.force, dtype=float)[k0:]
         self._truth = truth - truth.mean()
 
@@ -398,8 +427,9 @@ class TuningProblem(TrainingCost):
     """
 
     def __init__(self, model: Pantograph, dt: float, training: TrainingData, k0: int,
-                 n_real: int, bounds: np.ndarray, shift: float = 0.0):
-        super().__init__(model, dt, training, k0)
+                 n_real: int, bounds: np.ndarray, shift: float = 0.0, bias_corner=None,
+                 form: str = OFFSET_FORM):
+        super().__init__(model, dt, training, k0, bias_corner, form)
         self.n_real, self.bounds, self.shift = n_real, bounds, float(shift)
 
     def poles(self, theta) -> np.ndarray:
@@ -486,6 +516,13 @@ class LuenbergerPSO(ForceEstimator):
     random_state : int >= 0 or None
         Seed of the PSO and of the synthetic training record (``None``: the
         record of seed 0, the PSO from fresh entropy, not reproducible).
+    bias_corner : float, None or "auto"
+        Corner (Hz) of the offsets' causal estimate removed from the samples
+        (module docstring, "Unknown offsets"). ``"auto"`` (default): at
+        :data:`estimators._offsets.BIAS_CORNER` when the told sensor's data
+        sheet states a zero-g offset, none otherwise
+        (:func:`estimators._offsets.declared_corner`); a number forces it,
+        ``None`` switches it off.
 
     Attributes
     ----------
@@ -532,6 +569,7 @@ class LuenbergerPSO(ForceEstimator):
     }
 
     _SEED_TAG = 0x4C50
+    _offset_form = OFFSET_FORM  # the offsets' causal estimate (module docstring)
 
     _parameter_constraints = {
         "poles": [None, "array-like"], "n_real": [Interval(Integral, 0, None)],
@@ -540,11 +578,12 @@ class LuenbergerPSO(ForceEstimator):
         "run_in": [NON_NEGATIVE], "settle_s": [None, Interval(Real, 0.0, None,
                                                              closed="neither")],
         "random_state": [None, SEED],
+        "bias_corner": [None, POSITIVE, Options((AUTO,))],
     }
 
     def __init__(self, poles=None, n_real=2, n_particles=30, n_iter=40,
                  freq_range=(0.05, 200.0), damping_range=(0.05, 1.0), run_in=2.0,
-                 settle_s=None, random_state=0):
+                 settle_s=None, random_state=0, bias_corner=AUTO):
         self.poles = poles
         self.n_real = n_real
         self.n_particles = n_particles
@@ -554,6 +593,7 @@ class LuenbergerPSO(ForceEstimator):
         self.run_in = run_in
         self.settle_s = settle_s
         self.random_state = random_state
+        self.bias_corner = bias_corner
 
     # ------------------------------------------------------------------ fit
     def _run_in_samples(self, dt: float, training: TrainingData) -> int:
@@ -608,11 +648,13 @@ class LuenbergerPSO(ForceEstimator):
                                check.interval("damping_range", self.damping_range, 0.0, np.inf))
         settle = self.settle_s
         shift = 0.0 if settle is None else SETTLING_DECAYS / check.positive("settle_s", settle)
-        return TuningProblem(model, dt, training, k0, n_real, bounds, shift=shift)
+        return TuningProblem(model, dt, training, k0, n_real, bounds, shift=shift,
+                             bias_corner=self.bias_corner, form=self._offset_form)
 
     def _fit(self, model: Pantograph, dt: float, training: TrainingData | None,
              sensor: Accelerometer | None) -> None:
         check_undoable(sensor)
+        check_corner(self.bias_corner, sensor, dt)
         if self.poles is not None:
             # no tuning: the PSO parameters are not used and no record is simulated
             self.poles_ = check_poles(self.poles, 2 * model.n)
@@ -622,7 +664,8 @@ class LuenbergerPSO(ForceEstimator):
             self.cost_ = float("nan")
             if training is not None:
                 k0 = self._run_in_samples(dt, training)
-                self.cost_ = TrainingCost(model, dt, training, k0).cost_of_gain(self.gain_)
+                self.cost_ = TrainingCost(model, dt, training, k0, self.bias_corner,
+                                          self._offset_form).cost_of_gain(self.gain_)
             return
         check.integer("n_particles", self.n_particles, 2)
         check.integer("n_iter", self.n_iter, 1)
@@ -650,7 +693,11 @@ class LuenbergerPSO(ForceEstimator):
         return LinearFilter.from_continuous(a - self.gain_ @ c, self.gain_, h, j, self.dt_)
 
     def _estimate(self, acc: np.ndarray, static_force: float) -> Estimate:
-        # AC coupling undone, lag compensated: observer_input with the fitted lead
-        acc = compensate(undo_ac_coupling(acc, self.sensor_, self.dt_), self.lead_alpha_)
+        # AC coupling undone, offsets removed, lag compensated: observer_input
+        # with the fitted lead
+        acc = remove_offsets(undo_ac_coupling(acc, self.sensor_, self.dt_), self.dt_,
+                             declared_corner(self.bias_corner, self.sensor_),
+                             self._offset_form)
+        acc = compensate(acc, self.lead_alpha_)
         out, states = self._filter().run(acc, states=True)
         return Estimate(force=static_force + out[:, 0], states=states)
