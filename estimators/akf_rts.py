@@ -29,15 +29,24 @@ scores both, and a start 2 s before the report window).
 
 Offsets
 -------
-By default (``bias_corner = 0.03`` Hz) the model carries one random-walk
-offset state per channel (:mod:`pantobench.estimators._kalman_model`, which
-says what is identifiable): offline, the whole record determines the offset,
-and an unknown offset then leaves the estimate. Its price is on clean
-records: the force's slow content, which an offset on the head channel can
-mimic, is lost; that price is small against what an unmodelled offset of a
-few tenths of a m/s² costs without the states (``benchmarks/bench_bias.py``
-measures both, and a bias walk beyond the 0.03 Hz bandwidth). An AC-coupled
-sensor has no offset: no offset states, the coupling's states instead.
+Offsets follow the data sheet, as in every estimator here
+(:mod:`pantobench.estimators._offsets`): with ``bias_corner="auto"`` (the
+default) the model carries one random-walk offset state per channel when the
+told sensor states a zero-g offset (``sensor.zero_g_offset > 0``), and none
+otherwise; a number forces them, ``None`` leaves them out. Offline, the
+whole record determines the offsets (:mod:`pantobench.estimators._kalman_model`
+says what is identifiable), and a constant offset then leaves the estimate.
+Their price is on clean records of a few seconds: a head offset is told from
+the force's slow content only by the force prior, so the smoothed offsets
+take a share of the motion (about 0.01 m/s² on the head at 300 km/h) and
+leave a slow trend in the force. It depends on the speed: on the EN 50318
+replay the states cost at 300 km/h and gain at 100-200 km/h
+(``benchmarks/bench_bias.py`` scores both variants per speed), which is why
+a data sheet, not a rule of thumb, decides. A walking offset is followed
+within the states' 0.03 Hz bandwidth; what it costs is set by how much slow
+force a head walk can pass for (docs/estimation.md, section 6). An
+AC-coupled sensor has no offset: no offset states, the coupling's states
+instead.
 
 References
 ----------
@@ -87,7 +96,7 @@ rest.
 
 from __future__ import annotations
 
-from pantobench.estimators._kalman_model import BIAS_CORNER
+from pantobench.estimators._offsets import AUTO
 from pantobench.estimators.akf import METHODS, AugmentedKalmanFilter
 
 #: ``tuning="record"``: leading segment tuned on (s); offline, so longer than
@@ -122,9 +131,12 @@ class AugmentedKalmanSmoother(AugmentedKalmanFilter):
     tuning_segment_s : float or None
         Seconds at the start of the record that ``"record"`` tuning uses
         (``None``: the whole record; a shorter record is used whole).
-    bias_corner : float or None
-        Bandwidth (Hz) of the per-channel offset states, as in
-        :class:`estimators.akf.AugmentedKalmanFilter`; ``None``: none.
+    bias_corner : float, None or "auto"
+        Bandwidth (Hz) of the per-channel offset states. ``"auto"``
+        (default): :data:`estimators._kalman_model.BIAS_CORNER` when the told
+        sensor's data sheet states a zero-g offset, none otherwise
+        (:func:`estimators._offsets.declared_corner`); a number forces them,
+        ``None`` leaves them out.
 
     Attributes
     ----------
@@ -153,7 +165,7 @@ class AugmentedKalmanSmoother(AugmentedKalmanFilter):
     def __init__(self, force_rw_std: float = 50.0, acc_noise_std: float | None = None,
                  dummy_std: float | None = None, method: str = "fast", tuning="training",
                  tuning_segment_s: float | None = RECORD_SEGMENT_S,
-                 bias_corner: float | None = BIAS_CORNER):
+                 bias_corner: float | str | None = AUTO):
         super().__init__(force_rw_std=force_rw_std, acc_noise_std=acc_noise_std,
                          dummy_std=dummy_std, method=method, tuning=tuning,
                          tuning_segment_s=tuning_segment_s, bias_corner=bias_corner)

@@ -68,27 +68,45 @@ loop from the same prior and ``rts_smoother`` on the same model.
 
 Offsets
 -------
-By default (``bias_corner = 0.03`` Hz) the model carries one random-walk
-offset state per channel, as ``akf-rts`` (:mod:`pantobench.estimators._kalman_model`
-says what is identifiable); the hyperparameters are fitted by the
-likelihood of the same model. With the dummy row the offsets' price on clean
-records is small against what an unmodelled offset of a few tenths of a m/s²
-costs without the states (``benchmarks/bench_bias.py`` measures both, and a
-bias walk beyond the 0.03 Hz bandwidth). Their wide prior is
+Offsets follow the data sheet, as in every estimator here
+(:mod:`pantobench.estimators._offsets`): with ``bias_corner="auto"`` (the
+default) the model carries one random-walk offset state per channel, as
+``akf-rts`` (:mod:`pantobench.estimators._kalman_model` says what is
+identifiable), when the told sensor states a zero-g offset
+(``sensor.zero_g_offset > 0``), and none otherwise; a number forces them,
+``None`` leaves them out. The hyperparameters are fitted by the likelihood
+of the same model. Their wide prior is
 :data:`estimators._kalman_model.BIAS_PRIOR_STD` (10 m/s², about 1 g): a
 narrower one pulled the estimate of a 0.5 m/s² offset toward zero (1.22x
-the offset-free score at 300 km/h with 1 m/s²; unchanged at 10 m/s²). A
-walking offset (0.01 m/s²/√s) is not followed: 1.7x at 300 km/h in the
-sensors study, 0.004 to 0.007, whatever the states' corner.
+the offset-free score at 300 km/h with 1 m/s²; unchanged at 10 m/s²).
+
+Why the data sheet decides here too: the states cost most where the sensor
+is best. The force above the training band (at 300 km/h, tens of newtons
+between 20 and 250 Hz), which the fitted Matérn prior all but forbids, is to
+the model nearly impossible, so the smoother weighs its accelerations
+heavily; a constant over a record of a few seconds is not orthogonal to
+them, and the smoothed offsets take a share, which leaves a slow trend in
+the force. The lower the noise density (a higher rate at the same
+per-sample noise, or a quieter sensor), the larger the share: without
+offset states a better sensor scores better, with them worse
+(``benchmarks/bench_rate.py`` splits the smoothed head offset by the
+acceleration band it comes from and sweeps rate and noise). That is the
+whole of the rate dependence once seen at 2 and 5 kHz: the discretisation
+is exact at every rate (filterpy's loop gives the same scores) and the
+hyperparameters fitted per rate change nothing (held fixed, the same
+trend). A walking offset (0.01 m/s²/√s) is followed within the states'
+0.03 Hz bandwidth; what it costs is set by how much slow force a head walk
+can pass for (docs/estimation.md, section 6).
 
 An AC-coupled (IEPE) sensor is undone on the samples, as in ``akf``, ``uio``
 and ``jis`` (:func:`estimators._sensor.undo_ac_coupling`, the coupling's
 exact inverse at ``dt``): the model is the DC-coupled front end
 (:func:`estimators._sensor.without_ac_coupling`), and its offset states
-(at ``bias_corner``, or :data:`estimators._kalman_model.BIAS_CORNER` when
-``bias_corner`` is None) take the constant the inverse's unknown initial
-state leaves. The training record is undone the same way before the
-likelihood fit, and so is the record ``"record"`` tuning reads. Carrying
+(always, at :func:`estimators._offsets.offset_corner`: a number given as
+``bias_corner``, else :data:`estimators._kalman_model.BIAS_CORNER`) take the
+constant the inverse's unknown initial state leaves. The training record is
+undone the same way before the likelihood fit, and so is the record
+``"record"`` tuning reads. Carrying
 the coupling's states in the model instead (as ``akf-rts`` does) was the
 earlier design; it scored worse on IEPE records at the higher speeds when
 the change was made (one comparison, docs/estimation.md; no benchmark
@@ -174,13 +192,13 @@ Known failure modes
   the likelihood, cannot see; a prior with less power below the band would.
 - Model errors, head mass above all, bias the force above the head-suspension
   resonance one for one.
-- Sample rates above 1 kHz with the offset states (the default), on a
-  force with much power above the training band (300 km/h): the 2 and
-  5 kHz sensors show the accelerations of the force above 20 Hz, which the
-  prior fitted on the 0.3-20 Hz training force all but forbids, and the
-  smoother bends its slow estimate, which the offset states leave free
-  (the smoothed head offset grows with the rate). ``tuning="record"`` (a
-  prior fitted to the record) or ``bias_corner=None`` avoid it
+- With the offset states (a data sheet stating a zero-g offset), a sensor
+  of low noise density (rates above 1 kHz at the default per-sample noise,
+  or a quieter sensor), on a force with much power above the training band
+  (300 km/h): the smoothed offsets take a share of the accelerations the
+  prior forbids, and the force gets a slow trend ("Offsets" above).
+  ``tuning="record"`` (a prior fitted to the record) reduces it; on such a
+  sensor ``akf-rts``, whose random-walk prior forbids less, costs less
   (``benchmarks/bench_rate.py``; docs/estimation.md, section 6).
 """
 
@@ -194,8 +212,8 @@ import numpy as np
 from pantobench.estimators import _kalman, _tuning
 from pantobench.estimators._constraints import POSITIVE, SEED, Interval, Options
 from pantobench.estimators._kalman_estimator import METHODS, KalmanEstimator
-from pantobench.estimators._kalman_model import BIAS_CORNER, AugmentedModel, augmented_model
-from pantobench.estimators._offsets import offset_corner
+from pantobench.estimators._kalman_model import AugmentedModel, augmented_model
+from pantobench.estimators._offsets import AUTO, declared_corner, offset_corner
 from pantobench.estimators._sensor import (
     check_undoable,
     undo_ac_coupling,
@@ -355,9 +373,11 @@ class GaussianProcessLatentForce(KalmanEstimator):
         Seconds at the start of the record that ``"record"`` tuning uses
         (``None``: the whole record); at least
         :data:`estimators._tuning.MIN_TUNING_S`.
-    bias_corner : float or None
-        Bandwidth (Hz) of the per-channel offset states (as in
-        :class:`estimators.akf.AugmentedKalmanFilter`); ``None``: none.
+    bias_corner : float, None or "auto"
+        Bandwidth (Hz) of the per-channel offset states, as in
+        :class:`estimators.akf_rts.AugmentedKalmanSmoother`: ``"auto"``
+        (default) carries them when the told sensor's data sheet states a
+        zero-g offset; a number forces them, ``None`` leaves them out.
     dummy_force : float or None
         Dummy zero measurement of the head-suspension deflection with std
         ``dummy_force / k_N`` (N; default :data:`estimators.akf.DUMMY_FORCE`,
@@ -411,14 +431,14 @@ class GaussianProcessLatentForce(KalmanEstimator):
         "training_seed": [SEED], "method": [Options(METHODS)],
         "tuning": [Options(_tuning.MODES), dict],
         "tuning_segment_s": [None, Interval(Real, _tuning.MIN_TUNING_S, None, closed="left")],
-        "bias_corner": [None, POSITIVE], "dummy_force": [None, POSITIVE],
+        "bias_corner": [None, POSITIVE, Options((AUTO,))], "dummy_force": [None, POSITIVE],
     }
 
     def __init__(self, nu: float = 2.5, length_scale: float | None = None,
                  force_std: float | None = None, acc_noise_std: float | None = None,
                  training_seed: int = TRAINING_SEED, method: str = "fast",
                  tuning="training", tuning_segment_s: float | None = RECORD_SEGMENT_S,
-                 bias_corner: float | None = BIAS_CORNER,
+                 bias_corner: float | str | None = AUTO,
                  dummy_force: float | None = DUMMY_FORCE):
         self.nu = nu
         self.length_scale = length_scale
@@ -440,7 +460,8 @@ class GaussianProcessLatentForce(KalmanEstimator):
         # an AC coupling is undone on the samples (module docstring, "Offsets"): the model
         # is the DC-coupled front end, its offset states take the constant the undo leaves
         coupled = sensor is not None and bool(sensor.ac_order)
-        corner = offset_corner(self.bias_corner, sensor) if coupled else self.bias_corner
+        corner = (offset_corner(self.bias_corner, sensor) if coupled
+                  else declared_corner(self.bias_corner, sensor))
         aug = latent_force_model(model, dt, nu=self.nu, length_scale=length_scale,
                                  force_std=force_std, acc_noise_std=noise,
                                  sensor=without_ac_coupling(sensor), prior=True,

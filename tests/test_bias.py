@@ -258,7 +258,15 @@ def test_offset_estimates_on_a_sine_motion_match_their_analytic_error():
 MEMS = Accelerometer(zero_g_offset=0.5)  # a data sheet stating a ±50 mg zero-g offset
 
 
-@pytest.mark.parametrize("name", ["akf", "uio", "jis"])
+#: A small PSO for the luenberger-pso cases (its search is not what is tested).
+SMALL_PSO = {"n_particles": 4, "n_iter": 2}
+
+
+def _quick(name):
+    return SMALL_PSO if name == "luenberger-pso" else {}
+
+
+@pytest.mark.parametrize("name", ["akf", "uio", "jis", "luenberger-pso"])
 def test_causal_estimators_do_not_see_a_constant_offset(name):
     # told a sensor whose data sheet states a zero-g offset, the default estimators
     # remove the offsets' causal estimate from the samples, which reproduces a
@@ -266,25 +274,28 @@ def test_causal_estimators_do_not_see_a_constant_offset(name):
     # from the first sample (force std 25 N)
     model = Pantograph.preset("seed")
     tr = synthetic_training(model, 1e-3, seed=5, duration=3.0, sensor=Accelerometer())
-    est = estimators.get(name)().fit(model, 1e-3, sensor=MEMS)
+    est = estimators.get(name)(**_quick(name)).fit(model, 1e-3, sensor=MEMS)
     moved = (est.estimate(tr.acc + np.array([0.5, -0.5]), 120.0).force
              - est.estimate(tr.acc, 120.0).force)
     assert np.abs(moved).max() < 1e-6 * np.std(tr.force)
 
 
-@pytest.mark.parametrize("name", ["akf", "uio", "jis"])
+@pytest.mark.parametrize("name", ["akf", "akf-rts", "gplfm", "uio", "jis", "luenberger-pso"])
 def test_auto_offsets_follow_the_data_sheet(name):
-    # bias_corner="auto" (the default) is the offset estimate at BIAS_CORNER on a
-    # sensor stating a zero-g offset and none on one that states none, bit for bit
+    # bias_corner="auto" (the default of every estimator with offsets) is the offset
+    # estimate (or states) at BIAS_CORNER on a sensor stating a zero-g offset and
+    # none on one that states none, bit for bit
     from pantobench.estimators._offsets import BIAS_CORNER
 
     model = Pantograph.preset("seed")
     tr = synthetic_training(model, 1e-3, seed=5, duration=3.0, sensor=Accelerometer())
     acc = tr.acc + np.array([0.1, -0.1])
     cls = estimators.get(name)
+    assert cls().bias_corner == "auto"
 
     def force(sensor, **params):
-        return cls(**params).fit(model, 1e-3, sensor=sensor).estimate(acc, 120.0).force
+        est = cls(**_quick(name), **params).fit(model, 1e-3, sensor=sensor)
+        return est.estimate(acc, 120.0).force
 
     np.testing.assert_array_equal(force(MEMS), force(MEMS, bias_corner=BIAS_CORNER))
     clean = force(Accelerometer())
@@ -301,6 +312,21 @@ def test_declared_corner():
     assert declared_corner(0.1, None) == 0.1 and declared_corner(None, MEMS) is None
     with pytest.raises(ValueError, match="auto"):
         declared_corner("on", MEMS)
+
+
+@pytest.mark.parametrize("sheet", [MEMS, Accelerometer(ac_order=1, ac_corner_hz=0.3)],
+                         ids=["zero-g offset", "AC coupling"])
+def test_training_through_another_data_sheet_is_refused(sheet):
+    # the zero-g bound decides the offset handling and the AC coupling changes the
+    # record: a training record measured through the clean sheet would tune the
+    # estimator for another front end
+    from pantobench.estimators.base import datasheet
+
+    model = Pantograph.preset("seed")
+    tr = synthetic_training(model, 1e-3, seed=5, duration=3.0, sensor=Accelerometer())
+    assert datasheet(sheet) != datasheet(Accelerometer())
+    with pytest.raises(ValueError, match="tune on records of the sensor"):
+        estimators.get("akf")().fit(model, 1e-3, training=tr, sensor=sheet)
 
 
 def test_undo_ac_coupling_inverts_the_sensor_up_to_a_constant():
@@ -371,7 +397,9 @@ def _coupled_record(duration=6.0):
 
 #: Fixed designs (no training fit, no PSO) of the two estimators that now undo
 #: the coupling; the poles: a slow pair, a mid pair, a slow and a fast real.
-_FIXED = {"gplfm": {"length_scale": 0.05, "force_std": 40.0},
+#: gplfm's offset states forced on: the IEPE design always carries them (for the
+#: constant the undo leaves), the clean DC sheet's "auto" none.
+_FIXED = {"gplfm": {"length_scale": 0.05, "force_std": 40.0, "bias_corner": 0.03},
           "luenberger-pso": {"poles": [-3 + 20j, -3 - 20j, -8 + 40j, -8 - 40j, -1.0, -50.0]}}
 
 
@@ -409,8 +437,7 @@ def test_gplfm_dc_sensor_design_and_estimate_are_the_plain_smoother():
     model, dc, _, tr, _ = _coupled_record(duration=3.0)
     est = estimators.get("gplfm")(**_FIXED["gplfm"]).fit(model, 1e-3, sensor=dc)
     aug = latent_force_model(model, 1e-3, nu=2.5, acc_noise_std=None, sensor=dc, prior=True,
-                             bias_corner=est.bias_corner, dummy_std=DUMMY_FORCE / 160.0,
-                             **_FIXED["gplfm"])
+                             dummy_std=DUMMY_FORCE / 160.0, **_FIXED["gplfm"])
     for field in ("f", "h", "q", "r", "prior"):
         np.testing.assert_array_equal(getattr(est.augmented_, field), getattr(aug, field))
     ss = SteadyStateKalman.design(aug.f, aug.h, aug.q, aug.r, prior=aug.prior, smoother=True)

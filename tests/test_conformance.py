@@ -55,11 +55,13 @@ THRESHOLDS: dict[str, dict[str, float]] = {
         "lead:seed": 0.013, "lead:benchmark-3mass": 0.119,  # lead: 0.0101, 0.0916
         "ood:seed+10%": 0.585, "ood:benchmark-3mass": 0.606, "ood:benchmark-3mass+10%": 0.590,
         "bias:seed": 0.009, "bias:benchmark-3mass": 0.252},
-    # measured 0.1401, 0.3518, 0.1926, 0.1927, 0.2708, 0.2668; bias: 0.1800, 0.5905
+    # measured 0.1401, 0.3518, 0.1926, 0.1927, 0.2708, 0.2668; bias: 0.0764, 0.4219
+    # with the sensor stating a zero-g offset (offsets removed, the PSO tuned through
+    # it; without: 0.1800, 0.5905)
     "luenberger-pso": {"seed": 0.182, "benchmark-3mass": 0.457, "ood:seed": 0.250,
         "lead:seed": 0.249, "lead:benchmark-3mass": 0.127,  # lead: 0.1918, 0.0980
         "ood:seed+10%": 0.250, "ood:benchmark-3mass": 0.352, "ood:benchmark-3mass+10%": 0.346,
-        "bias:seed": 0.234, "bias:benchmark-3mass": 0.767},
+        "bias:seed": 0.099, "bias:benchmark-3mass": 0.548},
     # measured 0.0425, 0.0698, 0.0888, 0.1229, 0.1093, 0.1358; lead: 0.0687, 0.1020
     # (default sensor: no zero-g offset stated, no offset estimate); bias: 0.0926,
     # 0.0624 with the sensor stating one (offsets removed; without: 2.5126, 0.0599).
@@ -69,20 +71,24 @@ THRESHOLDS: dict[str, dict[str, float]] = {
         "lead:seed": 0.089, "lead:benchmark-3mass": 0.132,
         "ood:benchmark-3mass": 0.142, "ood:benchmark-3mass+10%": 0.176,
         "bias:seed": 0.120, "bias:benchmark-3mass": 0.081},
-    # re-measured with the offset states (bias_corner default):
-    # 0.0723, 0.0528, 0.0178, 0.0930, 0.0306, 0.0961; bias: 0.0421, 0.0575
-    "akf-rts": {"seed": 0.093, "benchmark-3mass": 0.068, "ood:seed": 0.023,
-        "lead:seed": 0.034, "lead:benchmark-3mass": 0.042,  # lead: 0.0268, 0.0329
-        "ood:seed+10%": 0.120, "ood:benchmark-3mass": 0.039,
-        "ood:benchmark-3mass+10%": 0.124, "bias:seed": 0.054,
+    # re-measured with the offsets following the data sheet (bias_corner="auto": the
+    # default sensor states no zero-g offset, no offset states):
+    # 0.0422, 0.0416, 0.0293, 0.0960, 0.0259, 0.0946; lead: 0.0121, 0.0288; bias:
+    # 0.0421, 0.0575 with the sensor stating one (the states on). With the states on
+    # the default-sensor records cost 0.0723, 0.0528, 0.0178, 0.0930, 0.0306, 0.0961,
+    # lead 0.0268, 0.0329
+    "akf-rts": {"seed": 0.054, "benchmark-3mass": 0.054, "ood:seed": 0.038,
+        "lead:seed": 0.015, "lead:benchmark-3mass": 0.037,
+        "ood:seed+10%": 0.124, "ood:benchmark-3mass": 0.033,
+        "ood:benchmark-3mass+10%": 0.122, "bias:seed": 0.054,
         "bias:benchmark-3mass": 0.074},
-    # re-measured with the training fit by _tuning.maximise (through the sensor on
-    # benchmark-3mass the old L-BFGS-B copy stopped at the grid point 0.03 s, 20 N):
-    # 0.0669, 0.0497, 0.0233, 0.0942, 0.0337, 0.0971; bias: 0.0422, 0.0576
-    "gplfm": {"seed": 0.086, "benchmark-3mass": 0.064, "ood:seed": 0.030,
-        "lead:seed": 0.034, "lead:benchmark-3mass": 0.033,  # lead: 0.0264, 0.0254
-        "ood:seed+10%": 0.122, "ood:benchmark-3mass": 0.043,
-        "ood:benchmark-3mass+10%": 0.126, "bias:seed": 0.054,
+    # as akf-rts: 0.0284, 0.0292, 0.0277, 0.0955, 0.0223, 0.0938; lead: 0.0057,
+    # 0.0199; bias: 0.0422, 0.0576 (states on). With the states on the default-sensor
+    # records cost 0.0669, 0.0497, 0.0233, 0.0942, 0.0337, 0.0971, lead 0.0264, 0.0254
+    "gplfm": {"seed": 0.036, "benchmark-3mass": 0.037, "ood:seed": 0.036,
+        "lead:seed": 0.007, "lead:benchmark-3mass": 0.025,
+        "ood:seed+10%": 0.124, "ood:benchmark-3mass": 0.028,
+        "ood:benchmark-3mass+10%": 0.121, "bias:seed": 0.054,
         "bias:benchmark-3mass": 0.074},
     # measured 0.0803, 0.0813, 0.0780, 0.1066, 0.0621, 0.0951; lead: 0.0696, 0.0700
     # (no zero-g offset stated: no offset estimate); bias: 0.0789, 0.0934 with the
