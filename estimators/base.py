@@ -360,8 +360,13 @@ def check_accelerations(acc, name: str = "acc") -> np.ndarray:
 
 
 def datasheet(sensor: Accelerometer | None) -> tuple | None:
-    """What a user knows of a sensor: rate, anti-alias order and cut-off, noise, quantisation.
+    """What a user knows of a sensor: its data sheet.
 
+    Rate, anti-alias order and cut-off, noise, quantisation, AC coupling
+    (order and corner) and the stated zero-g offset bound. The coupling
+    changes the record and the zero-g bound changes what the estimators do
+    with it (:mod:`estimators._offsets`), so a training record measured
+    through another data sheet would tune an estimator for another front end.
     Bias and bias walk are left out: no data sheet states the offset of one
     unit on one day, so estimators must not rely on them.
 
@@ -373,14 +378,17 @@ def datasheet(sensor: Accelerometer | None) -> tuple | None:
     Returns
     -------
     tuple or None
-        ``(rate_hz, aa_order, cutoff_hz, noise_rms, quantisation)``, with
-        ``cutoff_hz`` ``None`` when there is no anti-alias filter
-        (``aa_order == 0``); ``None`` if ``sensor`` is ``None``.
+        ``(rate_hz, aa_order, cutoff_hz, noise_rms, quantisation, ac_order,
+        ac_corner_hz, zero_g_offset)``, with ``cutoff_hz`` ``None`` when
+        there is no anti-alias filter (``aa_order == 0``) and
+        ``ac_corner_hz`` ``None`` when there is no coupling; ``None`` if
+        ``sensor`` is ``None``.
     """
     if sensor is None:
         return None
     return (sensor.rate_hz, sensor.aa_order, sensor.cutoff_hz if sensor.aa_order else None,
-            sensor.noise_rms, sensor.quantisation)
+            sensor.noise_rms, sensor.quantisation, sensor.ac_order,
+            sensor.ac_corner_hz if sensor.ac_order else None, sensor.zero_g_offset)
 
 
 def _check_sensor(sensor, dt: float) -> None:
@@ -421,5 +429,6 @@ def _check_training(training: TrainingData, dt: float,
                          f"got {type(tsensor).__name__}")
     if datasheet(tsensor) != datasheet(sensor):
         raise ValueError(f"training record was measured with sensor {datasheet(tsensor)} "
-                         f"(rate, aa order, cut-off, noise, quantisation) but fit got "
+                         f"(rate, aa order, cut-off, noise, quantisation, ac order, ac corner, "
+                         f"zero-g offset) but fit got "
                          f"{datasheet(sensor)}: tune on records of the sensor you estimate with")
