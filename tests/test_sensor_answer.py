@@ -41,6 +41,7 @@ CASES = {"default": {}, "bias=0.5": {"bias": 0.5}, "bias=0.1+walk": {"bias": 0.1
     ({}, None), ({"bias": 0.1}, "MEMS"), ({"bias_walk": 0.01}, "MEMS"),
     ({"bias": [0.0, -0.2]}, "MEMS"), ({"ac_order": 1, "ac_corner_hz": 0.3}, "IEPE"),
     ({"ac_order": 1, "ac_corner_hz": 0.3, "bias": 0.5}, "IEPE"),
+    ({"zero_g_offset": 0.5}, "MEMS"),  # a MEMS sheet on a record whose offset is 0
 ])
 def test_family_of_a_real_sensor(real, want):
     assert sensor_answer.family(dict(DEFAULT, **real)) == want

@@ -1,9 +1,11 @@
 """Which sensor is enough, answered apart for MEMS (offsets) and IEPE (AC-coupled) sensors.
 
 The two families fail differently. A MEMS accelerometer is DC-coupled: it
-passes its zero-g offset (and gravity left in a channel), which no data
-sheet states and no estimator is told; its cases are the DC-coupled ones
-whose real sensor carries an offset or an offset walk. An IEPE
+passes its zero-g offset (and gravity left in a channel), whose bound its
+data sheet states (``zero_g_offset``) and whose value no estimator is told;
+its cases are the DC-coupled ones whose real sensor carries an offset or an
+offset walk, or whose data sheet states a zero-g offset (an offset that
+happens to be 0 is inside the bound too). An IEPE
 (piezoelectric) accelerometer is AC-coupled: its high-pass, on the data
 sheet, blocks the offset but not its walk and takes the slow part of the
 acceleration; its cases are those with ``ac_order > 0``. The other cases (a
@@ -50,20 +52,21 @@ def family(real: dict) -> str | None:
     Parameters
     ----------
     real : dict
-        Real sensor fields (``ac_order``, ``bias``, ``bias_walk``; missing
-        ones count as 0).
+        Real sensor fields (``ac_order``, ``bias``, ``bias_walk``,
+        ``zero_g_offset``; missing ones count as 0).
 
     Returns
     -------
     str or None
         ``"IEPE"`` when AC-coupled, ``"MEMS"`` when DC-coupled with a nonzero
-        offset or walk, else None.
+        offset or walk or a stated zero-g offset, else None.
     """
     if int(real.get("ac_order") or 0) > 0:
         return "IEPE"
     bias = np.atleast_1d(np.asarray(real.get("bias") or 0.0, dtype=float))
     walk = np.atleast_1d(np.asarray(real.get("bias_walk") or 0.0, dtype=float))
-    return "MEMS" if np.any(bias != 0) or np.any(walk != 0) else None
+    stated = float(real.get("zero_g_offset") or 0.0) > 0
+    return "MEMS" if np.any(bias != 0) or np.any(walk != 0) or stated else None
 
 
 def family_table(scores: pd.DataFrame, meta: dict) -> pd.DataFrame:
