@@ -15,14 +15,27 @@ numbers across estimators and cases).
 
 "off" is the estimator with ``bias_corner=None`` (no offset handling), "on"
 with ``bias_corner=CORNER`` (offset states in the smoothers ``akf-rts`` and
-``gplfm``; the samples' causal offset estimate in ``akf`` (mean), ``uio``
-and ``jis`` (line), :mod:`estimators._offsets`), and for those three
-"on:<form>" the same with the form they do not use; all are fitted and
-scored in the same run; estimators without the parameter
-(``inertial``, ``luenberger-pso``) get one row "-". The ratio columns are
-the targets: case score / bias-free score of the same variant (target
-<= 1.2), and on / off on the bias-free case (the cost of the offset
-handling, target <= 1.1).
+``gplfm``; the samples' causal offset estimate in ``akf`` (mean), ``uio``,
+``jis`` and ``luenberger-pso`` (line), :mod:`estimators._offsets`), and for
+the causal ones "on:<form>" the same with the form they do not use; all are
+fitted and scored in the same run (``luenberger-pso``'s PSO tunes each
+variant through its own front end); the estimator without the parameter
+(``inertial``) gets one row "-". The defaults are "on" on a data sheet that
+states a zero-g offset and "off" on one that does not
+(``bias_corner="auto"``). The ratio columns are the targets: case score /
+bias-free score of the same variant (target <= 1.2), and on / off on the
+bias-free case (the cost of the offset handling, target <= 1.1).
+
+:func:`walk_confound` shows why a walk costs every estimator something: a
+head-channel offset walk ``w`` passes for a slow force. The force ``δp`` whose
+head acceleration is exactly ``w`` (the head channel's transfer function
+inverted; its double zero at s = 0 makes the inverse a double integral)
+changes the frame channel by the ratio of the static compliances, 0.03 on
+``seed``, far below the noise. A record with the walk and the force ``p``
+and one with the force ``p + δp``, the head walk gone and the frame's walk
+changed by that small difference, then have the same accelerations, so any
+estimator errs by at least ``|δp| / 2`` on one of the two; which one is
+decided by its force prior (how much slow force it allows).
 
 Usage::
 
@@ -115,6 +128,54 @@ def rows(speeds=(100.0, 200.0, 300.0), draws=3, names=None):
                            "case": case, "nrmse_dyn": float(np.median(scores))}
 
 
+def walk_confound(speeds=(100.0, 200.0, 300.0), draws=3) -> list[dict]:
+    """The slow force a head-channel offset walk of ``WALK`` passes for, per speed.
+
+    Per draw of the walk (the sensor's own increments, the same seeds as
+    :func:`rows`): ``δp``, the force whose head acceleration is the walk
+    (the head channel's transfer function from the force inverted, from rest
+    at the switch-on); its dynamic NRMSE in the scored window (``δp`` added
+    to the truth); the RMS change it makes on the frame channel, against the
+    sensor's per-sample noise. Medians over the draws.
+    """
+    from dataclasses import replace
+
+    from scipy import signal
+
+    from pantobench.estimators.scoring import dynamic_nrmse
+    from pantobench.plant import Catenary, Pantograph
+    from pantobench.plant.coupled import run
+    from pantobench.plant.drive import measure, window_start_s
+    from pantobench.plant.sensors import Accelerometer
+
+    model = Pantograph.preset("seed")
+    a, b, c, d = model.matrices()
+    # the head channel (row 1) inverted: x' = (A - B C/D) x + (B/D) u, p = (u - C x) / D
+    head, dh = c[1:2], d[1, 0]
+    inverse = signal.StateSpace(a - b @ head / dh, b / dh, -head / dh, [[1.0 / dh]])
+    frame = signal.StateSpace(a, b, c[0:1], d[0:1])
+    clean = Accelerometer()
+    walking = replace(clean, bias_walk=WALK)
+    seeds = np.random.SeedSequence(NOISE_SEED).spawn(draws)
+    out = []
+    for v in speeds:
+        rec = run(Catenary.preset("en50318-2002"), Pantograph.preset("en50318-2mass"), v)
+        cells = []
+        for seed in seeds:
+            start = window_start_s(rec) - LEAD_S
+            d0 = measure(rec, model, clean, seed, start=start)
+            walk = measure(rec, model, walking, seed, start=start).acc - d0.acc
+            t = np.arange(walk.shape[0]) * d0.dt
+            _, dp, _ = signal.lsim(inverse, walk[:, 1], t)
+            _, df, _ = signal.lsim(frame, dp, t)
+            cells.append((dynamic_nrmse(d0.force, d0.force + dp, d0.dt, window=d0.in_window),
+                          float(np.std(dp[d0.in_window])), float(np.sqrt(np.mean(df ** 2)))))
+        nrmse, std, frame_rms = np.median(np.array(cells), axis=0)
+        out.append({"speed_kmh": v, "nrmse_dp": float(nrmse), "std_dp_N": float(std),
+                    "frame_rms": float(frame_rms), "noise_rms": float(clean.noise_rms)})
+    return out
+
+
 def table(df):
     """Wide table: NRMSE per case, case / bias-free ratios, each variant's cost over "off"."""
     import pandas as pd
@@ -143,6 +204,12 @@ def run():
         out.append({"benchmark": f"bias {name} {variant}", "metric": "worst case/bias-free",
                     "value": float(worst), "unit": "x",
                     "note": f"bias-free NRMSE {row['none']:.3f}; 300 km/h, 1 draw"})
+    for r in walk_confound(speeds=(100.0, 300.0), draws=3):
+        out.append({"benchmark": f"bias walk confound {r['speed_kmh']:g} km/h",
+                    "metric": "NRMSE of the force a head walk passes for", "value": r["nrmse_dp"],
+                    "unit": "", "note": (f"{r['std_dp_N']:.2f} N std in the window; frame channel "
+                                         f"moved {r['frame_rms']:.4f} m/s2 RMS against "
+                                         f"{r['noise_rms']:g} noise; 3 draws")})
     return out
 
 
@@ -160,6 +227,10 @@ def main(argv=None) -> int:
                                 estimator_names(args.estimators))))
     with pd.option_context("display.width", 250, "display.max_columns", 50):
         print(table(df).round(3).to_string())
+        print()
+        print("the slow force a head walk of", WALK, "m/s2/sqrt(s) passes for (medians):")
+        print(pd.DataFrame(walk_confound(speeds(args.speeds), args.draws)).round(4)
+              .to_string(index=False))
     return finish(df, args.csv)
 
 

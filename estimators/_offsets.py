@@ -62,12 +62,15 @@ def declared_corner(bias_corner, sensor) -> float | None:
     ``"auto"`` is :data:`BIAS_CORNER` when the sensor's data sheet states a
     zero-g offset (``sensor.zero_g_offset > 0``: the record may carry one)
     and None otherwise (no sensor told, or one without offsets: a record
-    de-biased at standstill). Why the data sheet decides: an offset estimate
-    costs the causal estimators on an offset-free record (the motion's slow
-    acceleration taken for an offset in the first seconds; the module
-    docstring), and an unremoved offset costs them far more on a MEMS
-    record; what a user knows is which of the two records they have. A
-    number or None is returned as it is.
+    de-biased at standstill). Every estimator with offset handling resolves
+    its ``bias_corner`` here: the causal ones for the estimate they remove
+    from the samples, the smoothers for their offset states. Why the data
+    sheet decides: the handling costs on an offset-free record (the causal
+    estimate takes the motion's slow acceleration for an offset in the first
+    seconds, the module docstring; the smoothers' states take a share of
+    the motion, :mod:`estimators._kalman_model`), and an unhandled offset
+    costs far more on a MEMS record; what a user knows is which of the two
+    records they have. A number or None is returned as it is.
 
     Parameters
     ----------

@@ -40,9 +40,9 @@ Their price is on clean records of a few seconds: a head offset is told from
 the force's slow content only by the force prior, so the smoothed offsets
 take a share of the motion (about 0.01 m/s² on the head at 300 km/h) and
 leave a slow trend in the force. It depends on the speed: on the EN 50318
-replay the states cost at 300 km/h and gain at 100-200 km/h
-(``benchmarks/bench_bias.py`` scores both variants per speed), which is why
-a data sheet, not a rule of thumb, decides. A walking offset is followed
+replay the states cost little at 100-200 km/h (within the spread of noise
+draws) and about 3x at 300 km/h (``benchmarks/bench_bias.py`` scores both
+variants per speed), which is why the data sheet decides. A walking offset is followed
 within the states' 0.03 Hz bandwidth; what it costs is set by how much slow
 force a head walk can pass for (docs/estimation.md, section 6). An
 AC-coupled sensor has no offset: no offset states, the coupling's states

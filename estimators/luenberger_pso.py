@@ -224,8 +224,8 @@ THETA_CLIP = 30.0
 #: Emami-Naeini, Feedback Control of Dynamic Systems, § 3.4).
 SETTLING_DECAYS = 4.0
 #: Form of the offsets' causal estimate (:mod:`estimators._offsets`): the line,
-#: as ``uio`` and ``jis``; the mean cost 1.3-2.6x more on an offset-free record
-#: at 100-300 km/h (module docstring, "Unknown offsets").
+#: as ``uio`` and ``jis``; the mean cost 1.1-2.5x more on an offset-free record
+#: at 100-300 km/h (``benchmarks/bench_bias.py``, "on:mean").
 OFFSET_FORM = "line"
 
 

@@ -138,6 +138,36 @@ def test_a_force_parabola_gives_constant_accelerations_along_the_static_complian
                                    rtol=1e-9)
 
 
+def test_a_head_offset_walk_passes_for_a_slow_force():
+    # The walk confound of docs/estimation.md section 6: the force whose head
+    # acceleration is exactly a slow head offset (the head channel inverted) moves
+    # the frame channel by the ratio of the static compliances only (0.03 on seed),
+    # so a slow head walk and a slow force are told apart by the frame channel's
+    # small share, far below the noise, and otherwise by the force prior alone.
+    model = Pantograph.preset("seed")
+    a, b, c, d = model.matrices()
+    dh = d[1, 0]
+    inverse = signal.StateSpace(a - b @ c[1:2] / dh, b / dh, -c[1:2] / dh, [[1.0 / dh]])
+    t = np.arange(0.0, 120.0, 1e-3)
+    walk = 0.01 * np.sin(2 * np.pi * 0.05 * t) * (1 - np.exp(-t / 10.0))  # slow, from rest
+    _, force, _ = signal.lsim(inverse, walk, t)
+    _, acc, _ = signal.lsim(signal.StateSpace(a, b, c, d), force, t)
+    # the head sees the walk, to the simulation's discretisation (1e-5 of its amplitude)
+    np.testing.assert_allclose(acc[:, 1], walk, atol=1e-7)
+    gamma = -np.linalg.solve(a, b)[:, 0]  # static deflections per unit force
+    late = t > 60.0
+    ratio = np.std(acc[late, 0]) / np.std(walk[late])
+    np.testing.assert_allclose(ratio, gamma[model.n - 2] / gamma[model.n - 1], rtol=0.02)
+    assert ratio < 0.04
+    # quasi-static: the force is the walk twice integrated over the head compliance,
+    # |δp| = |w| / (|c_N| ω²), 15.7 N for 0.01 m/s² at 0.05 Hz (a line from the
+    # switch-on, which the inverse's double integrator keeps, taken out)
+    slow = force[late] - np.polyval(np.polyfit(t[late], force[late], 1), t[late])
+    omega = 2 * np.pi * 0.05
+    np.testing.assert_allclose(np.std(slow), np.std(walk[late]) / (abs(gamma[model.n - 1])
+                                                                   * omega ** 2), rtol=0.03)
+
+
 def _offset_model(dummy, sensor=None):
     model = Pantograph.preset("seed")
     return random_walk_model(model, 1e-3, force_rw_std=50.0, acc_noise_std=None,
