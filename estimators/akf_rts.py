@@ -42,7 +42,12 @@ take a share of the motion (about 0.01 m/s² on the head at 300 km/h) and
 leave a slow trend in the force. It depends on the speed: on the EN 50318
 replay the states cost little at 100-200 km/h (within the spread of noise
 draws) and about 3x at 300 km/h (``benchmarks/bench_bias.py`` scores both
-variants per speed), which is why the data sheet decides. A walking offset is followed
+variants per speed); on the robustness study's clean records at 0 %
+uncertainty they lowered the p95 at 50-150 km/h (the runs with and without
+them: 1.2-1.6x) and raised it at 250-300 km/h (2.4-2.9x), and with 5 % or
+more of model error they change it by up to about 10 %. No speed rule holds
+across scenarios, which is why the data sheet decides; ``bias_corner=0.03``
+forces the states on a clean low-speed record. A walking offset is followed
 within the states' 0.03 Hz bandwidth; what it costs is set by how much slow
 force a head walk can pass for (docs/estimation.md, section 6). An
 AC-coupled sensor has no offset: no offset states, the coupling's states
