@@ -297,7 +297,7 @@ def observer_input(acc, sensor: Accelerometer | None, dt: float,
         Sample time (s).
     bias_corner : float, None or "auto"
         The estimator's ``bias_corner``: the offsets' causal estimate
-        (:func:`estimators._offsets.remove_offsets`, ``"line"`` form) at the
+        (:func:`estimators._offsets.remove_offsets`, of form ``form``) at the
         corner it resolves to (:func:`estimators._offsets.declared_corner`);
         None (default): no offsets removed.
     form : {"line", "mean"}
