@@ -693,11 +693,7 @@ class LuenbergerPSO(ForceEstimator):
         return LinearFilter.from_continuous(a - self.gain_ @ c, self.gain_, h, j, self.dt_)
 
     def _estimate(self, acc: np.ndarray, static_force: float) -> Estimate:
-        # AC coupling undone, offsets removed, lag compensated: observer_input
-        # with the fitted lead
-        acc = remove_offsets(undo_ac_coupling(acc, self.sensor_, self.dt_), self.dt_,
-                             declared_corner(self.bias_corner, self.sensor_),
-                             self._offset_form)
-        acc = compensate(acc, self.lead_alpha_)
+        # the front end the PSO tuned through (its lead is lead_alpha_)
+        acc = observer_input(acc, self.sensor_, self.dt_, self.bias_corner, self._offset_form)
         out, states = self._filter().run(acc, states=True)
         return Estimate(force=static_force + out[:, 0], states=states)
