@@ -37,10 +37,22 @@ changed by that small difference, then have the same accelerations, so any
 estimator errs by at least ``|δp| / 2`` on one of the two; which one is
 decided by its force prior (how much slow force it allows).
 
+:func:`walk_cost` measures what the walk costs on its own. Every estimator
+here is linear in the samples and ignores a constant offset exactly, so the
+walk record's estimate is the offset-free record's plus the estimator's
+answer to the walk alone: its NRMSE (the walk's "effect") is what the walk
+adds, whatever the bias-free score. For ``gplfm`` the same is measured over
+a family of priors (dummy 100-300 N, Matérn 3/2) with
+:func:`head_sine_gain`: the smoother's answer to a sinusoid on the head
+channel alone, over the force that makes that head acceleration. A gain of
+one is the force taken whole; below the offset states' crossover (a few
+hundredths of a hertz) the offset takes it.
+
 Usage::
 
     python benchmarks/bench_bias.py [--speeds 100,200,300] [--draws 3]
                                     [--estimators a,b] [--csv FILE]
+                                    [--walk-draws 20]
 
 ``make bench`` runs :func:`run` with one speed and one draw.
 """
@@ -176,6 +188,131 @@ def walk_confound(speeds=(100.0, 200.0, 300.0), draws=3) -> list[dict]:
     return out
 
 
+#: ``gplfm``'s prior family in :func:`walk_cost`, label -> parameters (the
+#: default is the 200 N dummy).
+GPLFM_PRIORS = {f"dummy {f:g} N": {"dummy_force": f} for f in (100.0, 150.0, 250.0, 300.0)}
+GPLFM_PRIORS["nu 3/2"] = {"nu": 1.5}
+#: "Slow" in :func:`walk_cost`: the window's DFT bins below this (Hz; at 300 km/h
+#: the 1.44 s window has one, 0.69 Hz).
+SLOW_HZ = 1.0
+#: Frequencies (Hz) of :func:`head_sine_gain`.
+SINE_HZ = (0.01, 0.03, 0.1, 0.3, 1.0)
+
+
+def _walk_pairs(speed, draws):
+    """``(offset-free, walk)`` record pairs at ``speed``: the same noise, the walk on top."""
+    from dataclasses import replace
+
+    from pantobench.plant import Catenary, Pantograph
+    from pantobench.plant.coupled import run
+    from pantobench.plant.drive import measure, window_start_s
+    from pantobench.plant.sensors import Accelerometer
+
+    rec = run(Catenary.preset("en50318-2002"), Pantograph.preset("en50318-2mass"), speed)
+    model = Pantograph.preset("seed")
+    start = window_start_s(rec) - LEAD_S
+    sensor = Accelerometer()
+    walking = replace(sensor, **CASES["bias=0.1+walk"])
+    seeds = np.random.SeedSequence(NOISE_SEED).spawn(draws)
+    return [(measure(rec, model, sensor, s, start=start),
+             measure(rec, model, walking, s, start=start)) for s in seeds]
+
+
+def _below(x, dt, hz) -> float:
+    """RMS of the window signal ``x`` (mean removed) below ``hz``: its DFT bins under it."""
+    spec = np.fft.rfft(x - x.mean())
+    spec[np.fft.rfftfreq(x.size, dt) >= hz] = 0.0
+    return float(np.sqrt(np.mean(np.fft.irfft(spec, x.size) ** 2)))
+
+
+def _walk_row(est, pairs) -> dict:
+    from pantobench.estimators.scoring import dynamic_nrmse, lowpass
+
+    cells = []
+    for clean, walk in pairs:
+        e0 = est.estimate(clean.acc, clean.static_force).force
+        e1 = est.estimate(walk.acc, walk.static_force).force
+        # the scored signals (20 Hz low-pass, window): the effect's and the truth's slow part
+        truth = lowpass(clean.force, clean.dt, 20.0)[clean.in_window]
+        effect = lowpass(e1 - e0, clean.dt, 20.0)[clean.in_window]
+        scores = [dynamic_nrmse(clean.force, e, clean.dt, window=clean.in_window)
+                  for e in (e0, e1, clean.force + e1 - e0)]
+        cells.append((*scores,
+                      _below(effect, clean.dt, SLOW_HZ) / np.std(truth),
+                      _below(truth, clean.dt, SLOW_HZ) / np.std(truth)))
+    cells = np.array(cells)
+    base, walked = np.median(cells[:, 0]), np.median(cells[:, 1])
+    return {"bias_free": float(base), "walk": float(walked), "ratio": float(walked / base),
+            "effect_rms": float(np.sqrt(np.mean(cells[:, 2] ** 2))),
+            "effect_slow": float(np.sqrt(np.mean(cells[:, 3] ** 2))),
+            "truth_slow": float(np.median(cells[:, 4]))}
+
+
+def walk_cost(speed=300.0, draws=20, names=None) -> list[dict]:
+    """The walk's own cost per estimator ("on"), and over ``gplfm``'s prior family.
+
+    Per draw: the offset-free record and the same record with the
+    ``bias=0.1+walk`` case's offset and walk; the estimator's scores on both
+    and the NRMSE of the difference of its two estimates (the walk's effect,
+    RMS over the draws); the effect's part below :data:`SLOW_HZ` and the
+    truth's (both over the truth's σ, as the NRMSE), the band where an
+    estimator would have to refuse the walk. The walk rows' median over the
+    bias-free median is the sensors study's gate (1.2x).
+    """
+    from pantobench import estimators
+    from pantobench.plant import Pantograph
+    from pantobench.plant.sensors import Accelerometer
+
+    model = Pantograph.preset("seed")
+    sensor = Accelerometer()
+    pairs = _walk_pairs(speed, draws)
+    out = []
+    for name in names or estimators.names():
+        for _, cls, params in (v for v in _variants(name) if v[0] == "on"):
+            est = cls(**params).fit(model, sensor.dt, sensor=sensor)
+            if name != "gplfm":
+                out.append({"estimator": name, "prior": "default", **_walk_row(est, pairs)})
+                continue
+            # the family shares the default's likelihood fit (the dummy is not in the
+            # likelihood); Matérn 3/2 is fitted for itself
+            fitted = {"length_scale": est.length_scale_, "force_std": est.force_std_}
+            family = {"default": est}
+            for label, extra in GPLFM_PRIORS.items():
+                kw = {**params, **({} if "nu" in extra else fitted), **extra}
+                family[label] = cls(**kw).fit(model, sensor.dt, sensor=sensor)
+            for label, alt in family.items():
+                out.append({"estimator": name, "prior": label, **_walk_row(alt, pairs),
+                            **head_sine_gain(alt)})
+    return out
+
+
+def head_sine_gain(est, amplitude=0.01) -> dict:
+    """``est``'s force estimate for a sinusoid on the head channel alone, per :data:`SINE_HZ`.
+
+    The frame channel is zero, no force, no noise; the gain is the estimate's
+    amplitude at the sinusoid's frequency, over a whole number of periods in
+    the middle half of the record (at least 10 s), against that of the force
+    whose head acceleration is the sinusoid (the head channel's transfer
+    function inverted). One: the head motion is taken as force; zero: as an
+    offset.
+    """
+    a, b, c, d = est.model_.matrices()
+    dt, f0 = est.dt_, est.model_.static_force
+    out = {}
+    for f in SINE_HZ:
+        w = 2.0 * np.pi * f
+        head = c[1] @ np.linalg.solve(1j * w * np.eye(a.shape[0]) - a, b[:, 0]) + d[1, 0]
+        span = int(round(np.ceil(10.0 * f) / f / dt))  # whole periods, >= 10 s
+        t = np.arange(2 * span) * dt
+        acc = np.zeros((t.size, 2))
+        acc[:, 1] = amplitude * np.sin(w * t)
+        p = est.estimate(acc, f0).force - f0
+        mid = slice(span // 2, span // 2 + span)
+        z = 2.0 * np.mean(p[mid] * np.exp(-1j * w * t[mid]))
+        out[f"gain {f:g} Hz"] = float(abs(z * head / (-1j * amplitude)))
+    return out
+
+
 def table(df):
     """Wide table: NRMSE per case, case / bias-free ratios, each variant's cost over "off"."""
     import pandas as pd
@@ -204,6 +341,13 @@ def run():
         out.append({"benchmark": f"bias {name} {variant}", "metric": "worst case/bias-free",
                     "value": float(worst), "unit": "x",
                     "note": f"bias-free NRMSE {row['none']:.3f}; 300 km/h, 1 draw"})
+    for r in walk_cost(draws=10, names=("gplfm",)):
+        gains = ", ".join(f"{k[5:]} {v:.2f}" for k, v in r.items() if k.startswith("gain "))
+        out.append({"benchmark": f"bias walk cost gplfm {r['prior']}",
+                    "metric": "NRMSE of the walk's effect alone", "value": r["effect_rms"],
+                    "unit": "", "note": (f"bias-free {r['bias_free']:.4f}, walk {r['walk']:.4f} "
+                                         f"({r['ratio']:.2f}x); head-sine gain {gains}; "
+                                         "300 km/h, 10 draws")})
     for r in walk_confound(speeds=(100.0, 300.0), draws=3):
         out.append({"benchmark": f"bias walk confound {r['speed_kmh']:g} km/h",
                     "metric": "NRMSE of the force a head walk passes for", "value": r["nrmse_dp"],
@@ -219,9 +363,10 @@ def main(argv=None) -> int:
     parser.add_argument("--draws", type=int, default=3, help="noise draws per cell")
     parser.add_argument("--estimators", default="all", help="names, comma-separated, or all")
     parser.add_argument("--csv", help="also write the rows to this CSV file")
+    parser.add_argument("--walk-draws", type=int, default=20,
+                        help="draws of walk_cost at 300 km/h (0: skip it)")
     args = parser.parse_args(argv)
     import pandas as pd
-
 
     df = pd.DataFrame(list(rows(speeds(args.speeds), args.draws,
                                 estimator_names(args.estimators))))
@@ -231,6 +376,13 @@ def main(argv=None) -> int:
         print("the slow force a head walk of", WALK, "m/s2/sqrt(s) passes for (medians):")
         print(pd.DataFrame(walk_confound(speeds(args.speeds), args.draws)).round(4)
               .to_string(index=False))
+        if args.walk_draws:
+            print()
+            print(f"the walk's own cost at 300 km/h ({args.walk_draws} draws; 'on' variants; "
+                  "effect = the walk record's estimate minus the offset-free one's):")
+            print(pd.DataFrame(walk_cost(draws=args.walk_draws,
+                                         names=estimator_names(args.estimators)))
+                  .round(4).to_string(index=False))
     return finish(df, args.csv)
 
 

@@ -168,6 +168,39 @@ def test_a_head_offset_walk_passes_for_a_slow_force():
                                                                    * omega ** 2), rtol=0.03)
 
 
+def _head_sine_gain(est, f, amplitude=0.01):
+    # the estimate's amplitude at f, over whole periods in the middle of the record,
+    # against the force whose head acceleration is the sinusoid (head channel inverted)
+    a, b, c, d = est.model_.matrices()
+    w = 2 * np.pi * f
+    head = c[1] @ np.linalg.solve(1j * w * np.eye(a.shape[0]) - a, b[:, 0]) + d[1, 0]
+    span = int(round(np.ceil(10 * f) / f / est.dt_))
+    t = np.arange(2 * span) * est.dt_
+    acc = np.zeros((t.size, 2))
+    acc[:, 1] = amplitude * np.sin(w * t)
+    p = est.estimate(acc, 120.0).force - 120.0
+    mid = slice(span // 2, span // 2 + span)
+    return abs(2 * np.mean(p[mid] * np.exp(-1j * w * t[mid])) * head / (-1j * amplitude))
+
+
+@pytest.mark.parametrize("name, params", [
+    ("gplfm", {"dummy_force": 100.0}), ("gplfm", {"dummy_force": 300.0}),
+    ("gplfm", {"dummy_force": 200.0, "nu": 1.5}), ("akf-rts", {})])
+def test_smoothers_take_a_head_motion_above_the_offset_crossover_as_force(name, params):
+    # What a head-channel walk costs, whatever the prior (docs/estimation.md section 6):
+    # the offset states take the head channel's content only below a crossover of a
+    # few hundredths of a hertz (the walk's power falls as 1/ω², the head's answer to
+    # a force rises as ω⁴); above it the smoothers take a head motion alone as the
+    # force that makes it, gain one, for every dummy and Matérn order. Their walk
+    # cost is the walk's content above the crossover, the same for all of them.
+    fixed = {"length_scale": 0.057, "force_std": 78.0} if name == "gplfm" else {}
+    est = estimators.get(name)(bias_corner=0.03, **fixed, **params).fit(
+        Pantograph.preset("seed"), 1e-3, sensor=Accelerometer())
+    assert _head_sine_gain(est, 0.01) < 0.02
+    for f in (0.1, 0.3, 1.0):
+        assert abs(_head_sine_gain(est, f) - 1.0) < 0.12, f
+
+
 def _offset_model(dummy, sensor=None):
     model = Pantograph.preset("seed")
     return random_walk_model(model, 1e-3, force_rw_std=50.0, acc_noise_std=None,
