@@ -42,7 +42,8 @@ here is linear in the samples and ignores a constant offset exactly, so the
 walk record's estimate is the offset-free record's plus the estimator's
 answer to the walk alone: its NRMSE (the walk's "effect") is what the walk
 adds, whatever the bias-free score. For ``gplfm`` the same is measured over
-a family of priors (dummy 100-300 N, Matérn 3/2) with
+a family of priors (dummy 100-300 N, Matérn 3/2, offset corners 0.3 and
+3 Hz) with
 :func:`head_sine_gain`: the smoother's answer to a sinusoid on the head
 channel alone, over the force that makes that head acceleration. A gain of
 one is the force taken whole; below the offset states' crossover (a few
@@ -189,9 +190,10 @@ def walk_confound(speeds=(100.0, 200.0, 300.0), draws=3) -> list[dict]:
 
 
 #: ``gplfm``'s prior family in :func:`walk_cost`, label -> parameters (the
-#: default is the 200 N dummy).
+#: default: the 200 N dummy, Matérn 5/2, offset corner :data:`CORNER`).
 GPLFM_PRIORS = {f"dummy {f:g} N": {"dummy_force": f} for f in (100.0, 150.0, 250.0, 300.0)}
 GPLFM_PRIORS["nu 3/2"] = {"nu": 1.5}
+GPLFM_PRIORS.update({f"corner {f:g} Hz": {"bias_corner": f} for f in (0.3, 3.0)})
 #: "Slow" in :func:`walk_cost`: the window's DFT bins below this (Hz; at 300 km/h
 #: the 1.44 s window has one, 0.69 Hz).
 SLOW_HZ = 1.0

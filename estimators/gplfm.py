@@ -94,9 +94,13 @@ acceleration band it comes from and sweeps rate and noise). That is the
 whole of the rate dependence once seen at 2 and 5 kHz: the discretisation
 is exact at every rate (filterpy's loop gives the same scores) and the
 hyperparameters fitted per rate change nothing (held fixed, the same
-trend). A walking offset (0.01 m/s²/√s) is followed within the states'
-0.03 Hz bandwidth; what it costs is set by how much slow force a head walk
-can pass for (docs/estimation.md, section 6).
+trend). A walking offset (0.01 m/s²/√s) is taken by the states only below
+a crossover of a few hundredths of a hertz; above it the smoother takes a
+head motion as the force that makes it, gain one, whatever the dummy, the
+Matérn order or the offset corner (tested), so the walk adds the same
+NRMSE for every prior, about 0.005 at 300 km/h, which ``akf-rts`` pays
+too (``benchmarks/bench_bias.py``, ``walk_cost``; docs/estimation.md,
+section 6, says why no prior refuses it for free).
 
 An AC-coupled (IEPE) sensor is undone on the samples, as in ``akf``, ``uio``
 and ``jis`` (:func:`estimators._sensor.undo_ac_coupling`, the coupling's
@@ -190,6 +194,12 @@ Known failure modes
   Neither tuning closes the gap to ``akf-rts`` on a flat 0.5-20 Hz force:
   the error is the slow wander below 0.5 Hz, which the accelerations, and so
   the likelihood, cannot see; a prior with less power below the band would.
+- The dummy's pull and a record's slow force can nearly cancel: at 300 km/h
+  the bias-free score has a sharp minimum in ``dummy_force`` (0.0035 at
+  150 N, 0.011 at 200 N, 0.030 at 300 N on the replay records of
+  ``benchmarks/bench_bias.py``, ``walk_cost``; 0.004 at 200 N on the
+  sensors study's), so its lead over ``akf-rts`` there depends on the
+  record. The 200 N is ``akf``'s, not tuned on any scored record.
 - Model errors, head mass above all, bias the force above the head-suspension
   resonance one for one.
 - With the offset states (a data sheet stating a zero-g offset), a sensor
