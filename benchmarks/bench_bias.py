@@ -191,7 +191,8 @@ def walk_confound(speeds=(100.0, 200.0, 300.0), draws=3) -> list[dict]:
 
 #: ``gplfm``'s prior family in :func:`walk_cost`, label -> parameters (the
 #: default: the 200 N dummy, Matérn 5/2, offset corner :data:`CORNER`).
-GPLFM_PRIORS = {f"dummy {f:g} N": {"dummy_force": f} for f in (100.0, 150.0, 250.0, 300.0)}
+GPLFM_PRIORS = {f"dummy {f:g} N": {"dummy_force": f}
+                for f in (100.0, 125.0, 150.0, 175.0, 250.0, 300.0)}
 GPLFM_PRIORS["nu 3/2"] = {"nu": 1.5}
 GPLFM_PRIORS.update({f"corner {f:g} Hz": {"bias_corner": f} for f in (0.3, 3.0)})
 #: "Slow" in :func:`walk_cost`: the window's DFT bins below this (Hz; at 300 km/h
@@ -230,21 +231,27 @@ def _below(x, dt, hz) -> float:
 def _walk_row(est, pairs) -> dict:
     from pantobench.estimators.scoring import dynamic_nrmse, lowpass
 
-    cells = []
+    cells, errors = [], []
     for clean, walk in pairs:
         e0 = est.estimate(clean.acc, clean.static_force).force
         e1 = est.estimate(walk.acc, walk.static_force).force
         # the scored signals (20 Hz low-pass, window): the effect's and the truth's slow part
         truth = lowpass(clean.force, clean.dt, 20.0)[clean.in_window]
         effect = lowpass(e1 - e0, clean.dt, 20.0)[clean.in_window]
+        error = lowpass(e0, clean.dt, 20.0)[clean.in_window] - truth
+        errors.append((error - error.mean()) / np.std(truth))
         scores = [dynamic_nrmse(clean.force, e, clean.dt, window=clean.in_window)
                   for e in (e0, e1, clean.force + e1 - e0)]
         cells.append((*scores,
                       _below(effect, clean.dt, SLOW_HZ) / np.std(truth),
                       _below(truth, clean.dt, SLOW_HZ) / np.std(truth)))
-    cells = np.array(cells)
+    cells, errors = np.array(cells), np.array(errors)
     base, walked = np.median(cells[:, 0]), np.median(cells[:, 1])
+    # the bias-free error common to every draw (one truth, the noise differs) and the rest
+    common = errors.mean(axis=0)
     return {"bias_free": float(base), "walk": float(walked), "ratio": float(walked / base),
+            "common_rms": float(np.sqrt(np.mean(common ** 2))),
+            "noise_rms": float(np.sqrt(np.mean((errors - common) ** 2))),
             "effect_rms": float(np.sqrt(np.mean(cells[:, 2] ** 2))),
             "effect_slow": float(np.sqrt(np.mean(cells[:, 3] ** 2))),
             "truth_slow": float(np.median(cells[:, 4]))}
@@ -256,7 +263,10 @@ def walk_cost(speed=300.0, draws=20, names=None) -> list[dict]:
     Per draw: the offset-free record and the same record with the
     ``bias=0.1+walk`` case's offset and walk; the estimator's scores on both
     and the NRMSE of the difference of its two estimates (the walk's effect,
-    RMS over the draws); the effect's part below :data:`SLOW_HZ` and the
+    RMS over the draws); the bias-free error split into its part common to
+    every draw (the mean error over the draws: the draws share one truth and
+    differ in their noise) and the rest; the effect's part below
+    :data:`SLOW_HZ` and the
     truth's (both over the truth's σ, as the NRMSE), the band where an
     estimator would have to refuse the walk. The walk rows' median over the
     bias-free median is the sensors study's gate (1.2x).
@@ -285,6 +295,34 @@ def walk_cost(speed=300.0, draws=20, names=None) -> list[dict]:
             for label, alt in family.items():
                 out.append({"estimator": name, "prior": label, **_walk_row(alt, pairs),
                             **head_sine_gain(alt)})
+    return out
+
+
+def state_split(speeds=(100.0, 150.0, 300.0), draws=10) -> list[dict]:
+    """The smoothers' bias-free error with and without offset states, split as in :func:`walk_cost`.
+
+    Per speed and smoother, ``bias_corner=None`` ("off") and :data:`CORNER`
+    ("on") on the offset-free records of :func:`walk_cost`: the median score
+    and its parts common to the draws (the truth's) and the rest (the
+    noise's; the common part also holds the noise's mean over the draws,
+    about the noise's part over √draws). The states take the head channel's
+    slowest content whatever makes it, the noise's as well as the force's.
+    """
+    from pantobench import estimators
+    from pantobench.plant import Pantograph
+    from pantobench.plant.sensors import Accelerometer
+
+    model, sensor = Pantograph.preset("seed"), Accelerometer()
+    out = []
+    for v in speeds:
+        pairs = _walk_pairs(v, draws)
+        for name in ("akf-rts", "gplfm"):
+            for label, corner in (("off", None), ("on", CORNER)):
+                est = estimators.get(name)(bias_corner=corner).fit(model, sensor.dt,
+                                                                   sensor=sensor)
+                r = _walk_row(est, pairs)
+                out.append({"speed_kmh": v, "estimator": name, "states": label,
+                            **{k: r[k] for k in ("bias_free", "common_rms", "noise_rms")}})
     return out
 
 
@@ -385,6 +423,11 @@ def main(argv=None) -> int:
             print(pd.DataFrame(walk_cost(draws=args.walk_draws,
                                          names=estimator_names(args.estimators)))
                   .round(4).to_string(index=False))
+            print()
+            print("the smoothers' bias-free error without and with offset states, split "
+                  f"(median, common to the {args.walk_draws} draws, the noise's):")
+            print(pd.DataFrame(state_split(draws=args.walk_draws)).round(4)
+                  .to_string(index=False))
     return finish(df, args.csv)
 
 

@@ -47,9 +47,14 @@ uncertainty they lowered the p95 at 50-150 km/h (the runs with and without
 them: 1.2-1.6x) and raised it at 250-300 km/h (2.4-2.9x), and with 5 % or
 more of model error they change it by up to about 10 %. No speed rule holds
 across scenarios, which is why the data sheet decides; ``bias_corner=0.03``
-forces the states on a clean low-speed record. A walking offset is followed
-within the states' 0.03 Hz bandwidth; what it costs is set by how much slow
-force a head walk can pass for (docs/estimation.md, section 6). An
+forces the states on a clean low-speed record. (They help there because
+they take the noise's slowest content too, which the smoother would
+integrate into a slow force wander; at 300 km/h they take the force's own
+slow content: ``bench_bias.py``, ``state_split``.) A walking offset is
+taken by the states only below a crossover of a few hundredths of a hertz;
+above it the smoother takes a head motion as the force that makes it, so
+the walk adds about 0.005 of NRMSE at 300 km/h, as for every ``gplfm``
+prior (``bench_bias.py``, ``walk_cost``; docs/estimation.md, section 6). An
 AC-coupled sensor has no offset: no offset states, the coupling's states
 instead.
 

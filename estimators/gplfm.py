@@ -195,10 +195,11 @@ Known failure modes
   the error is the slow wander below 0.5 Hz, which the accelerations, and so
   the likelihood, cannot see; a prior with less power below the band would.
 - The dummy's pull and a record's slow force can nearly cancel: at 300 km/h
-  the bias-free score has a sharp minimum in ``dummy_force`` (0.0035 at
-  150 N, 0.011 at 200 N, 0.030 at 300 N on the replay records of
+  the error common to every noise draw is a slow trend that changes sign
+  with ``dummy_force``, so the bias-free score has a sharp minimum in it
+  (0.0027 at 125 N, 0.011 at 200 N, 0.030 at 300 N on the replay records of
   ``benchmarks/bench_bias.py``, ``walk_cost``; 0.004 at 200 N on the
-  sensors study's), so its lead over ``akf-rts`` there depends on the
+  sensors study's), and its lead over ``akf-rts`` there depends on the
   record. The 200 N is ``akf``'s, not tuned on any scored record.
 - Model errors, head mass above all, bias the force above the head-suspension
   resonance one for one.
